@@ -28,6 +28,7 @@ from cartilage_fem.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.plug_mesh import quarter_plug
 from cartilage_fem.postprocessing import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem, Discretisation
+from cartilage_fem.solver import reused_factorisation_options
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -49,6 +50,7 @@ class IndentationStudy:
     augmentations: int = 0  # augmented-Lagrangian updates per step (0: pure penalty)
     penetration_tolerance: float = 1.0e-3  # mm, where augmenting stops
     steps: int = 30  # time steps during the ramp (at most; smaller ones when damage needs them)
+    factorisation_lag: int = 1  # Newton iterations per LU factorisation (see reused_factorisation_options)
     parameters: FRPVESParameters = TABLE_1
     damage: DamageParameters = field(default_factory=DamageParameters)
 
@@ -64,6 +66,7 @@ class IndentationStudy:
             raise InputError("need steps >= 1 and penalty > 0")
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
+        reused_factorisation_options(self.factorisation_lag)  # raises for a lag < 1
 
     @property
     def ramp_time(self) -> float:
@@ -112,8 +115,8 @@ def build(study: IndentationStudy, comm, domain=None):
     # backtracking line search crawls: on the 5k plug steps failed after 25 iterations at any dt
     # (the stepper crept up to one indenter position), and the Hertz test saw the same. Full
     # Newton steps pass there in 4-5 iterations; a step that overshoots (NaN) is cut back.
-    problem = BiphasicProblem(domain, material, material.permeability(), loading,
-                              petsc_options={"snes_linesearch_type": "basic"})
+    options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag)}
+    problem = BiphasicProblem(domain, material, material.permeability(), loading, petsc_options=options)
     return problem, material, indenter, swelling
 
 

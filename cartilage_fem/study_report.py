@@ -95,6 +95,13 @@ def read_history(path: str | Path) -> list[dict]:
     return rows
 
 
+def history_columns(path: str | Path) -> dict[str, np.ndarray]:
+    """history.csv (or a run directory holding one) as {column: array}."""
+    path = Path(path)
+    rows = read_history(path / "history.csv" if path.is_dir() else path)
+    return {key: np.array([row[key] for row in rows]) for key in (rows[0] if rows else {})}
+
+
 def rate_from_name(path: str | Path) -> float:
     """5.0 from '.../rate_5'."""
     match = re.fullmatch(r"rate_(.+)", Path(path).name)

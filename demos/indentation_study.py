@@ -53,6 +53,9 @@ def main(argv=None):
                         help="augmented-Lagrangian contact updates per step (0: pure penalty)")
     parser.add_argument("--penetration-tolerance", type=float, default=1e-3, help="mm, with --augmentations")
     parser.add_argument("--steps", type=int, default=30, help="time steps per ramp (at most)")
+    parser.add_argument("--factorisation-lag", type=int, default=1,
+                        help="Newton iterations per LU factorisation; in between GMRES preconditioned by "
+                             "the last one (pays where the LU dominates, e.g. the 10k plug)")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="override a Table 1 parameter")
     parser.add_argument("--out", type=Path, default=Path("results/indentation"))
@@ -69,7 +72,8 @@ def main(argv=None):
     damage = DamageParameters(length=None if args.local else args.length)
     base = IndentationStudy(depth=args.depth, level=args.level, cell_type=args.cell_type, steps=args.steps,
                             penalty=args.penalty, augmentations=args.augmentations,
-                            penetration_tolerance=args.penetration_tolerance, parameters=parameters,
+                            penetration_tolerance=args.penetration_tolerance,
+                            factorisation_lag=args.factorisation_lag, parameters=parameters,
                             damage=damage)
     studies = [dataclasses.replace(base, rate=rate) for rate in args.rates]  # all checked before any work
     summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, log=log, resume=args.resume) for study in studies]

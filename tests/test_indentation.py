@@ -6,7 +6,6 @@ the contact radius against Hertz's sqrt(R d) (within the margin a coarse mesh an
 depth-dependent layer allow), a compressive force, and the CSV rows.
 """
 
-import csv
 import dataclasses
 import tempfile
 from pathlib import Path
@@ -18,6 +17,9 @@ from mpi4py import MPI
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import create_box
 from cartilage_fem.indentation import IndentationStudy, build, run_study
+from cartilage_fem.plug_mesh import quarter_plug
+from cartilage_fem.solver import NewtonSolver
+from cartilage_fem.study_report import history_columns
 
 
 def test_shallow_indentation_of_the_coarse_plug_runs_and_reports(comm, tmp_path):
@@ -57,18 +59,11 @@ def test_full_coarse_indentation_at_120_mm_per_min(comm, tmp_path):
     # surface at the end of compression; and a force that grows with the indentation (locally it
     # may dip by a few per cent where damage advances at a nearly fixed indentation).
     summary = run_study(IndentationStudy(rate=120.0), tmp_path, comm)
-    with open(tmp_path / "history.csv") as f:
-        forces = [float(row["force_N"]) for row in csv.DictReader(f)]
+    forces = history_columns(tmp_path)["force_N"]
     assert summary["indentation_mm"] == pytest.approx(0.3)
     assert forces[-1] > forces[len(forces) // 2] > 0
     assert summary["collagen_max_damage"] > 0.1
     assert summary["depth_of_max_collagen_damage_on_axis"] < 0.1  # within the top 10 % of the height
-
-
-def history_columns(out: Path) -> dict:
-    with open(out / "history.csv") as f:
-        rows = list(csv.DictReader(f))
-    return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
 
 
 @pytest.mark.mpi
@@ -90,3 +85,41 @@ def test_coarse_indentation_is_independent_of_the_number_of_ranks():
         for key in ("force_N", "contact_radius_mm", "collagen_max_damage", "collagen_damaged_volume_fraction"):
             scale = np.max(np.abs(one[key]))
             assert np.max(np.abs(many[key] - one[key])) <= 1e-6 * scale, key
+
+
+def test_a_reused_factorisation_gives_the_same_run(comm, tmp_path, monkeypatch):
+    # Reference: the same run with a new LU factorisation at every Newton iteration. In between
+    # factorisations GMRES solves to 1e-10 relative, so the Newton iterates (and the step
+    # sequence) are those of exact solves: results agree to the Newton tolerance (1e-7 asserted).
+    # That the lag is in force shows in the linear iterations: one per Newton iteration with a
+    # fresh LU, more where GMRES works with an old one.
+    small = IndentationStudy(rate=120.0, depth=0.04, steps=8)
+    counts = {"newton": 0, "linear": 0}
+    solve = NewtonSolver.solve
+
+    def counting_solve(self):
+        result = solve(self)
+        counts["newton"] += result.iterations
+        counts["linear"] += self.snes.getLinearSolveIterations()
+        return result
+
+    monkeypatch.setattr(NewtonSolver, "solve", counting_solve)
+    runs, linear = {}, {}
+    for lag in (1, 3):
+        counts.update(newton=0, linear=0)
+        runs[lag] = run_study(dataclasses.replace(small, factorisation_lag=lag), tmp_path / str(lag), comm,
+                              domain=quarter_plug(comm, None, fine_size=0.4, coarse_size=1.0))
+        linear[lag] = dict(counts)
+    assert linear[1]["linear"] == linear[1]["newton"]
+    assert linear[3]["linear"] > linear[3]["newton"]
+    every, reused = history_columns(tmp_path / "1"), history_columns(tmp_path / "3")
+    assert runs[3]["steps"] == runs[1]["steps"]
+    assert runs[1]["collagen_max_damage"] > 0
+    for key in ("t_s", "force_N", "contact_radius_mm", "collagen_max_damage", "matrix_max_damage"):
+        np.testing.assert_allclose(reused[key], every[key], rtol=1e-7, atol=1e-10 * np.abs(every[key]).max(),
+                                   err_msg=key)
+
+
+def test_a_factorisation_lag_below_one_is_refused():
+    with pytest.raises(InputError, match="factorisation lag"):
+        IndentationStudy(factorisation_lag=0)

@@ -7,7 +7,6 @@ equal the unbroken one to roundoff (asserted to 1e-9 relative). A small plug (40
 this fast.
 """
 
-import csv
 import json
 
 import numpy as np
@@ -18,18 +17,13 @@ from cartilage_fem.errors import InputError
 from cartilage_fem.indentation import IndentationStudy, run_study
 from cartilage_fem.io import ScalarHistory
 from cartilage_fem.plug_mesh import quarter_plug
+from cartilage_fem.study_report import history_columns
 
 STUDY = IndentationStudy(rate=120.0, depth=0.04, steps=8)
 
 
 def small_plug(comm):
     return quarter_plug(comm, None, fine_size=0.4, coarse_size=1.0)
-
-
-def read(out):
-    with open(out / "history.csv") as f:
-        rows = list(csv.DictReader(f))
-    return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
 
 
 class PowerCut(Exception):
@@ -50,12 +44,12 @@ def test_a_stopped_run_resumes_where_it_stopped(comm, tmp_path, monkeypatch):
     with pytest.raises(PowerCut):
         run_study(STUDY, tmp_path / "stopped", comm, domain=small_plug(comm))
     monkeypatch.setattr(ScalarHistory, "append", append)
-    assert len(read(tmp_path / "stopped")["t_s"]) == rows_before_the_cut  # kept what it wrote
+    assert len(history_columns(tmp_path / "stopped")["t_s"]) == rows_before_the_cut  # kept what it wrote
     resumed = run_study(STUDY, tmp_path / "stopped", comm, domain=small_plug(comm), resume=True)
 
     assert 0 < resumed["resumed_from_t_s"] < STUDY.ramp_time
     assert resumed["steps"] == unbroken["steps"]
-    a, b = read(tmp_path / "unbroken"), read(tmp_path / "stopped")
+    a, b = history_columns(tmp_path / "unbroken"), history_columns(tmp_path / "stopped")
     np.testing.assert_allclose(b["t_s"], a["t_s"], rtol=1e-12)
     assert a["collagen_max_damage"][-1] > 0  # the state carried over includes damage
     for key in ("force_N", "contact_radius_mm", "collagen_max_damage", "matrix_max_damage"):

@@ -148,7 +148,7 @@ def test_fields_at_a_compression(tmp_path, cell_type, faces):
     assert np.all(np.abs(plane.cell_data["collagen_damage"] - 1.0 - face_x) < 0.25)
 
 
-def test_report_writes_table_and_figures(tmp_path):
+def test_report_reads_surface_travel_from_the_fields_and_writes_its_files(tmp_path):
     directory = tmp_path / "rate_60"
     write_history(directory, synthetic_rows(60.0, 0.3, 12))
     write_tiny_xdmf(directory, [0.0, 0.05, 0.3])
