@@ -40,7 +40,7 @@ from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.time_stepping import TimeStepping, run
 from mpi4py import MPI
 from petsc4py import PETSc
-from table import Table  # benchmarks/table.py (the script's folder is on sys.path)
+from table import Table, add_rank_sweep_arguments, report_rank_sweep  # benchmarks/table.py (the script's folder is on sys.path)
 
 MESHES = {"small": (3, 15), "medium": (5, 25), "large": (7, 35)}  # (cells_xy, cells_z)
 RAMP_TIME, T_END, COMPRESSION = 10.0, 50.0, -0.1  # s, s, mm
@@ -121,21 +121,14 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", nargs="+", choices=list(MESHES), default=list(MESHES))
     parser.add_argument("--csv", type=Path, help="append the rows to this CSV file")
-    parser.add_argument("--all", action="store_true", help="run on 1 and 2 ranks and print one table")
-    parser.add_argument("--ranks", nargs="+", type=int, default=[1, 2], help="rank counts for --all")
-    parser.add_argument("--mpiexec", default=str(Path(sys.executable).parent / "mpiexec"),
-                        help="MPI launcher for --all (default: the one beside this Python)")
+    add_rank_sweep_arguments(parser)
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
 
     if args.all:
         if comm.size > 1:
             parser.error("--all launches mpiexec itself: start it on one process")
-        rows = run_all(args.sizes, args.ranks, args.mpiexec)
-        if args.csv:
-            TABLE.append_csv(args.csv, rows)
-        print("\n-- all runs")
-        print("\n".join([TABLE.header(), *map(TABLE.line, rows)]))
+        report_rank_sweep(TABLE, run_all(args.sizes, args.ranks, args.mpiexec), args.csv)
         return
 
     PETSc.Log.begin()

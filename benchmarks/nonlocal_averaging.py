@@ -47,7 +47,7 @@ from cartilage_fem.quadrature import quadrature_space
 from dolfinx import fem, mesh
 from mpi4py import MPI
 from petsc4py import PETSc
-from table import Table  # benchmarks/table.py (the script's folder is on sys.path)
+from table import Table, add_rank_sweep_arguments, report_rank_sweep  # benchmarks/table.py (the script's folder is on sys.path)
 
 BOX = (1.0, 1.0, 0.5)  # mm
 LENGTH = 0.025  # mm
@@ -177,10 +177,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", nargs="+", choices=list(CASES), default=list(CASES))
     parser.add_argument("--csv", type=Path, help="append the rows to this CSV file")
-    parser.add_argument("--all", action="store_true", help="run on 1 and 2 ranks and print one table")
-    parser.add_argument("--ranks", nargs="+", type=int, default=[1, 2], help="rank counts for --all")
-    parser.add_argument("--mpiexec", default=str(Path(sys.executable).parent / "mpiexec"),
-                        help="MPI launcher for --all (default: the one beside this Python)")
+    add_rank_sweep_arguments(parser)
     parser.add_argument("--quiet", action="store_true", help="print no table (for --all's runs)")
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
@@ -188,11 +185,7 @@ def main() -> None:
     if args.all:
         if comm.size > 1:
             parser.error("--all launches mpiexec itself: start it on one process")
-        rows = run_all(args.cases, args.ranks, args.mpiexec)
-        if args.csv:
-            TABLE.append_csv(args.csv, rows)
-        print("\n-- all runs")
-        print("\n".join([TABLE.header(), *map(TABLE.line, rows)]))
+        report_rank_sweep(TABLE, run_all(args.cases, args.ranks, args.mpiexec), args.csv)
         return
 
     return_freed_memory_to_the_system()

@@ -1,6 +1,8 @@
 """The fixed-width tables and CSV files the benchmark scripts print and append to."""
 
+import argparse
 import csv
+import sys
 from pathlib import Path
 
 
@@ -37,3 +39,19 @@ class Table:
 
         with path.open(newline="") as f:
             return [{key: parse(value) for key, value in row.items()} for row in csv.DictReader(f)]
+
+
+def add_rank_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    """--all, --ranks, --mpiexec: the script starts itself under mpiexec once per rank count."""
+    parser.add_argument("--all", action="store_true", help="run on 1 and 2 ranks and print one table")
+    parser.add_argument("--ranks", nargs="+", type=int, default=[1, 2], help="rank counts for --all")
+    parser.add_argument("--mpiexec", default=str(Path(sys.executable).parent / "mpiexec"),
+                        help="MPI launcher for --all (default: the one beside this Python)")
+
+
+def report_rank_sweep(table: Table, rows: list[dict], csv_path: Path | None) -> None:
+    """After --all: append the rows of every rank count to csv_path (if given), print one table."""
+    if csv_path:
+        table.append_csv(csv_path, rows)
+    print("\n-- all runs")
+    print("\n".join([table.header(), *map(table.line, rows)]))
