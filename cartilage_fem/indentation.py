@@ -151,68 +151,89 @@ def run_study(study: IndentationStudy, out: Path, comm, log=None, domain=None, r
     problem.set_time(0.0, 1.0)
 
     out.mkdir(parents=True, exist_ok=True) if comm.rank == 0 else None
-    checkpoint = Checkpoint(out / "checkpoint", problem)
-    earlier = {"t": 0.0, "dt": study.ramp_time / study.steps, "steps": 0, "newton_iterations": 0,
-               "wall_time_s": 0.0}  # what a resumed run did before
-    if resume and checkpoint.exists():
-        earlier = checkpoint.load()
-        if log:
-            log(f"  resuming from the checkpoint at t = {earlier['t']:.4g} s (step {earlier['steps']})")
-        xdmf = XDMFSeries(out / "solution.xdmf", problem, append=True)
-        history = ScalarHistory(out / "history.csv", COLUMNS, comm, keep_until=("t_s", earlier["t"]))
-    else:
-        xdmf = XDMFSeries(out / "solution.xdmf", problem)
-        xdmf.write(0.0)
-        history = ScalarHistory(out / "history.csv", COLUMNS, comm)
-    contact = problem.contacts[0]
-    damage = material.damage
-    under = lambda x: np.hypot(x[0], x[1]) <= study.indenter_radius  # noqa: E731
-    on_axis = damage.Q.tabulate_dof_coordinates()[: damage.Q.dofmap.index_map.size_local]
-    axis_points = np.hypot(on_axis[:, 0], on_axis[:, 1]) < 0.1 * study.indenter_radius
-
-    newton = [earlier["newton_iterations"]]  # running total
-
-    def record(info):
-        newton[0] += info.newton_iterations
-        summary = damage.summary(region=under)
-        D_c = damage.collagen_damage()[: axis_points.size]
-        local = (D_c[axis_points].max(initial=-1.0),
-                 on_axis[axis_points][np.argmax(D_c[axis_points]), 2] if axis_points.any() else 0.0)
-        best = max(comm.allgather(local))
-        penetration = contact.penetration()  # at the face's displacement nodes
-        history.append(t_s=info.t, indentation_mm=indenter.indentation(info.t), force_N=-4 * contact.force(),
-                       contact_radius_mm=np.sqrt(4 * contact.contact_area() / np.pi),
-                       penetration_mm=penetration,
-                       newton_iterations=info.newton_iterations,
-                       depth_of_max_collagen_damage_on_axis=(study.thickness - best[1]) / study.thickness
-                       if best[0] > 0 else np.nan, **summary)
-        if info.is_output_time:
-            xdmf.write(info.t)
-        if info.is_output_time or info.step % CHECKPOINT_EVERY == 0:
-            checkpoint.save(info.t, info.next_dt, steps=earlier["steps"] + info.step,
-                            newton_iterations=newton[0],
-                            wall_time_s=earlier["wall_time_s"] + time.perf_counter() - start)
-        if log:
-            log(f"  t = {info.t:.4g} s  indentation {indenter.indentation(info.t):.3f} mm  force "
-                f"{history.rows[-1]['force_N']:.3g} N  penetration {penetration:.2g} mm  Newton "
-                f"{info.newton_iterations}{f' ({info.cutbacks} cut-backs)' if info.cutbacks else ''}  D_c max "
-                f"{summary['collagen_max_damage']:.3f}  D_m max {summary['matrix_max_damage']:.3f}")
-
+    record = StepRecorder(study, problem, material, indenter, out, comm, resume, start, log)
     ramp = study.ramp_time
     outputs = [ramp * f for f in (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)]
-    stepping = TimeStepping(dt_initial=earlier["dt"], dt_max=ramp / study.steps, dt_min=1e-6 * ramp)
+    stepping = TimeStepping(dt_initial=record.earlier["dt"], dt_max=ramp / study.steps, dt_min=1e-6 * ramp)
     # run() logs every step and every cut-back; record() logs the steps, richer: pass the cut-backs
     cutbacks = (lambda message: log(message) if "failed" in message else None) if log else None
-    steps = run(problem, ramp, stepping, output_times=outputs, on_step=record, t_start=earlier["t"],
+    steps = run(problem, ramp, stepping, output_times=outputs, on_step=record, t_start=record.earlier["t"],
                 log=cutbacks)
-    xdmf.close()
-    history.close()
-    last = history.rows[-1]
+    last = record.close()
+    earlier = record.earlier
     summary = {"study": {k: v for k, v in asdict(study).items() if k not in ("parameters", "damage")},
-               "steps": earlier["steps"] + len(steps), "total_newton_iterations": newton[0],
+               "steps": earlier["steps"] + len(steps), "total_newton_iterations": record.newton_iterations,
                "wall_time_s": earlier["wall_time_s"] + time.perf_counter() - start,
                "resumed_from_t_s": earlier["t"] if earlier["steps"] else None,
                **{k: last[k] for k in COLUMNS if k != "newton_iterations"}}
     if comm.rank == 0:
         summary_file.write_text(json.dumps(summary, indent=2, default=float))
     return summary
+
+
+class StepRecorder:
+    """What run_study keeps of every accepted step: a history.csv row (COLUMNS), the XDMF fields at
+    output times, a checkpoint at output times and every CHECKPOINT_EVERY steps, a progress line.
+
+    On resume, it continues the outputs of the checkpointed run (earlier: what that run had done;
+    for a new run, t = 0 and the first step size)."""
+
+    def __init__(self, study, problem, material, indenter, out: Path, comm, resume: bool, start: float, log):
+        self.study, self.indenter, self.comm, self.start, self.log = study, indenter, comm, start, log
+        self.contact, self.damage = problem.contacts[0], material.damage
+        self.checkpoint = Checkpoint(out / "checkpoint", problem)
+        self.earlier = {"t": 0.0, "dt": study.ramp_time / study.steps, "steps": 0, "newton_iterations": 0,
+                        "wall_time_s": 0.0}
+        if resume and self.checkpoint.exists():
+            self.earlier = self.checkpoint.load()
+            if log:
+                log(f"  resuming from the checkpoint at t = {self.earlier['t']:.4g} s (step {self.earlier['steps']})")
+            self.xdmf = XDMFSeries(out / "solution.xdmf", problem, append=True)
+            self.history = ScalarHistory(out / "history.csv", COLUMNS, comm, keep_until=("t_s", self.earlier["t"]))
+        else:
+            self.xdmf = XDMFSeries(out / "solution.xdmf", problem)
+            self.xdmf.write(0.0)
+            self.history = ScalarHistory(out / "history.csv", COLUMNS, comm)
+        self.newton_iterations = self.earlier["newton_iterations"]  # running total
+        points = self.damage.Q.tabulate_dof_coordinates()[: self.damage.Q.dofmap.index_map.size_local]
+        self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.indenter_radius  # owned points
+        self._axis_heights = points[self._on_axis, 2]
+
+    def _under_indenter(self, x):
+        return np.hypot(x[0], x[1]) <= self.study.indenter_radius
+
+    def _depth_of_max_collagen_damage_on_axis(self) -> float:
+        """Depth (fraction of the thickness) of the largest D_c within 0.1 radius of the axis."""
+        D_c = self.damage.collagen_damage()[: self._on_axis.size][self._on_axis]
+        local = (D_c.max(initial=-1.0), self._axis_heights[np.argmax(D_c)] if D_c.size else 0.0)
+        largest, height = max(self.comm.allgather(local))
+        return (self.study.thickness - height) / self.study.thickness if largest > 0 else np.nan
+
+    def __call__(self, info) -> None:
+        self.newton_iterations += info.newton_iterations
+        summary = self.damage.summary(region=self._under_indenter)
+        indentation = self.indenter.indentation(info.t)
+        penetration = self.contact.penetration()  # at the face's displacement nodes
+        self.history.append(t_s=info.t, indentation_mm=indentation, force_N=-4 * self.contact.force(),
+                            contact_radius_mm=np.sqrt(4 * self.contact.contact_area() / np.pi),
+                            penetration_mm=penetration, newton_iterations=info.newton_iterations,
+                            depth_of_max_collagen_damage_on_axis=self._depth_of_max_collagen_damage_on_axis(),
+                            **summary)
+        if info.is_output_time:
+            self.xdmf.write(info.t)
+        if info.is_output_time or info.step % CHECKPOINT_EVERY == 0:
+            self.checkpoint.save(info.t, info.next_dt, steps=self.earlier["steps"] + info.step,
+                                 newton_iterations=self.newton_iterations,
+                                 wall_time_s=self.earlier["wall_time_s"] + time.perf_counter() - self.start)
+        if self.log:
+            cut = f" ({info.cutbacks} cut-backs)" if info.cutbacks else ""
+            self.log(f"  t = {info.t:.4g} s  indentation {indentation:.3f} mm  force "
+                     f"{self.history.rows[-1]['force_N']:.3g} N  penetration {penetration:.2g} mm  Newton "
+                     f"{info.newton_iterations}{cut}  D_c max {summary['collagen_max_damage']:.3f}  "
+                     f"D_m max {summary['matrix_max_damage']:.3f}")
+
+    def close(self) -> dict:
+        """Close the files; the last history row."""
+        self.xdmf.close()
+        self.history.close()
+        return self.history.rows[-1]
