@@ -66,12 +66,15 @@ def main(argv=None):
     parser.add_argument("--rate", type=float, default=120.0, help="mm/min")
     parser.add_argument("--depth", type=float, default=0.03, help="mm")
     parser.add_argument("--steps", type=int, default=3)
+    parser.add_argument("--factorisation-lag", type=int, default=1, help="Newton iterations per LU")
     args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
-    study = IndentationStudy(rate=args.rate, depth=args.depth, level=args.level, steps=args.steps)
+    study = IndentationStudy(rate=args.rate, depth=args.depth, level=args.level, steps=args.steps,
+                             factorisation_lag=args.factorisation_lag)
     summary, wall, stats = profile(study, comm)
     if comm.rank == 0:
-        print(f"{args.level} plug, {args.depth} mm at {args.rate:g} mm/min on {comm.size} rank(s): "
+        print(f"{args.level} plug, {args.depth} mm at {args.rate:g} mm/min on {comm.size} rank(s), "
+              f"factorisation lag {args.factorisation_lag}: "
               f"{summary['steps']} steps, {summary['total_newton_iterations']} Newton iterations")
         print(table(stats, wall, summary["steps"]))
 
