@@ -161,7 +161,7 @@ def run_study(study: IndentationStudy, out: Path, comm, log=None, domain=None, r
                 log=cutbacks)
     last = record.close()
     earlier = record.earlier
-    summary = {"study": {k: v for k, v in asdict(study).items() if k not in ("parameters", "damage")},
+    summary = {"study": asdict(study),  # every setting, Table 1 and the damage parameters included
                "steps": earlier["steps"] + len(steps), "total_newton_iterations": record.newton_iterations,
                "wall_time_s": earlier["wall_time_s"] + time.perf_counter() - start,
                "resumed_from_t_s": earlier["t"] if earlier["steps"] else None,
