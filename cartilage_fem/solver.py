@@ -29,6 +29,12 @@ DEFAULT_PETSC_OPTIONS = {
     "mat_mumps_icntl_14": 100,
 }
 
+# The residual and Jacobian kernels of the full model are long; -O3 with the host's vector
+# instructions instead of dolfinx's -O2 (dolfinx-notes: ~20 % faster assembly on a prototype;
+# ~6 % on the indentation Jacobian here). Kernels are cached per host.
+DEFAULT_JIT_OPTIONS = {"cffi_extra_compile_args": ["-O3", "-march=native"]}
+
+
 def reused_factorisation_options(lag: int) -> dict:
     """Factorise the Jacobian only every lag-th Newton iteration (and at the first of each solve)
     and solve in between with GMRES preconditioned by the last factorisation, to 1e-10: within a
@@ -41,12 +47,6 @@ def reused_factorisation_options(lag: int) -> dict:
         return {}
     return {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10,
             "snes_lag_preconditioner": lag}
-
-
-# The residual and Jacobian kernels of the full model are long; -O3 with the host's vector
-# instructions instead of dolfinx's -O2 (dolfinx-notes: ~20 % faster assembly on a prototype;
-# ~6 % on the indentation Jacobian here). Kernels are cached per host.
-DEFAULT_JIT_OPTIONS = {"cffi_extra_compile_args": ["-O3", "-march=native"]}
 
 
 @dataclass(frozen=True)
