@@ -40,7 +40,8 @@ from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.time_stepping import TimeStepping, run
 from mpi4py import MPI
 from petsc4py import PETSc
-from table import Table, add_rank_sweep_arguments, report_rank_sweep  # benchmarks/table.py (the script's folder is on sys.path)
+# benchmarks/table.py (the script's folder is on sys.path)
+from table import Table, add_rank_sweep_arguments, report_rank_sweep
 
 MESHES = {"small": (3, 15), "medium": (5, 25), "large": (7, 35)}  # (cells_xy, cells_z)
 RAMP_TIME, T_END, COMPRESSION = 10.0, 50.0, -0.1  # s, s, mm

@@ -47,7 +47,8 @@ from cartilage_fem.quadrature import quadrature_space
 from dolfinx import fem, mesh
 from mpi4py import MPI
 from petsc4py import PETSc
-from table import Table, add_rank_sweep_arguments, report_rank_sweep  # benchmarks/table.py (the script's folder is on sys.path)
+# benchmarks/table.py (the script's folder is on sys.path)
+from table import Table, add_rank_sweep_arguments, report_rank_sweep
 
 BOX = (1.0, 1.0, 0.5)  # mm
 LENGTH = 0.025  # mm

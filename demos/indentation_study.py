@@ -79,7 +79,8 @@ def main(argv=None):
                             factorisation_lag=args.factorisation_lag, parameters=parameters,
                             damage=damage)
     studies = [dataclasses.replace(base, rate=rate) for rate in args.rates]  # all checked before any work
-    summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, log=log, resume=args.resume) for study in studies]
+    summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, log=log, resume=args.resume)
+                 for study in studies]
     if comm.rank == 0:
         (args.out / "summary.json").write_text(json.dumps(summaries, indent=2, default=float))
     log(json.dumps(summaries, indent=2, default=float))
