@@ -1,0 +1,74 @@
+"""What one Newton iteration of the indentation study costs: Jacobian assembly, MUMPS factorisation
+and a solve with an existing factorisation, on any plug level and number of ranks.
+
+The Jacobian is that of the built (unswollen, unloaded) study; its sparsity and element work are
+those of every later iteration. Times are the slowest rank's, after a first assembly and
+factorisation (JIT and MUMPS analysis excluded).
+
+    .venv/bin/python benchmarks/newton_iteration_cost.py --level 10k
+    .venv/bin/mpiexec -n 2 .venv/bin/python benchmarks/newton_iteration_cost.py --level 10k
+"""
+
+import argparse
+import time
+
+import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
+from dolfinx.fem.petsc import assemble_matrix
+from mpi4py import MPI
+from petsc4py import PETSc
+
+from cartilage_fem.indentation import IndentationStudy, build
+from cartilage_fem.solver import DEFAULT_PETSC_OPTIONS
+
+
+def timed(comm, action) -> float:
+    comm.Barrier()
+    start = time.perf_counter()
+    action()
+    comm.Barrier()
+    return time.perf_counter() - start
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--level", default="coarse")
+    args = parser.parse_args(argv)
+    comm = MPI.COMM_WORLD
+    problem = build(IndentationStudy(level=args.level), comm)[0]
+    jacobian, bcs = problem.newton.problem.J, problem.dirichlet
+    A = assemble_matrix(jacobian, bcs=bcs)
+    A.assemble()
+
+    def assemble():
+        A.zeroEntries()
+        assemble_matrix(A, jacobian, bcs=bcs)
+        A.assemble()
+
+    ksp = PETSc.KSP().create(comm)
+    ksp.setOptionsPrefix("cost_")
+    options = PETSc.Options()
+    for key in ("ksp_type", "pc_type", "pc_factor_mat_solver_type", "mat_mumps_icntl_14"):
+        options[f"cost_{key}"] = DEFAULT_PETSC_OPTIONS[key]
+    ksp.setOperators(A)
+    ksp.setFromOptions()
+    b = A.createVecRight()
+    b.set(1.0)
+    x = b.duplicate()
+    ksp.solve(b, x)  # analysis and first factorisation
+
+    def refactorise_and_solve():
+        A.assemble()  # marks the matrix changed: the next solve factorises it again
+        ksp.setOperators(A)
+        ksp.solve(b, x)
+
+    t_assembly = timed(comm, assemble)
+    t_factorisation = timed(comm, refactorise_and_solve)
+    t_solve = timed(comm, lambda: ksp.solve(b, x))
+    if comm.rank == 0:
+        print(f"{args.level} plug, {A.getSize()[0]} dofs, {comm.size} rank(s): Jacobian assembly "
+              f"{t_assembly:.2f} s, factorisation + solve {t_factorisation:.2f} s, solve {t_solve:.3f} s, "
+              f"one Newton iteration ~{t_assembly + t_factorisation:.2f} s")
+
+
+if __name__ == "__main__":
+    main()
