@@ -58,7 +58,7 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=30, help="time steps per ramp (at most)")
     parser.add_argument("--factorisation-lag", type=int, default=1,
                         help="Newton iterations per LU factorisation; in between GMRES preconditioned by "
-                             "the last one (pays where the LU dominates, e.g. the 10k plug)")
+                             "the last one (for meshes where the LU dominates, e.g. the 10k plug)")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="override a Table 1 parameter")
     parser.add_argument("--out", type=Path, default=Path("results/indentation"))
