@@ -15,10 +15,8 @@ import time
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
 from dolfinx.fem.petsc import assemble_matrix
 from mpi4py import MPI
-from petsc4py import PETSc
 
 from cartilage_fem.indentation import IndentationStudy, build
-from cartilage_fem.solver import DEFAULT_PETSC_OPTIONS
 
 
 def timed(comm, action) -> float:
@@ -44,13 +42,8 @@ def main(argv=None):
         assemble_matrix(A, jacobian, bcs=bcs)
         A.assemble()
 
-    ksp = PETSc.KSP().create(comm)
-    ksp.setOptionsPrefix("cost_")
-    options = PETSc.Options()
-    for key in ("ksp_type", "pc_type", "pc_factor_mat_solver_type", "mat_mumps_icntl_14"):
-        options[f"cost_{key}"] = DEFAULT_PETSC_OPTIONS[key]
+    ksp = problem.newton.snes.getKSP()  # the study's own linear solver, as its options set it up
     ksp.setOperators(A)
-    ksp.setFromOptions()
     b = A.createVecRight()
     b.set(1.0)
     x = b.duplicate()
