@@ -152,15 +152,14 @@ def run_study(study: IndentationStudy, out: Path, comm, log=None, domain=None, r
 
     out.mkdir(parents=True, exist_ok=True) if comm.rank == 0 else None
     record = StepRecorder(study, problem, material, indenter, out, comm, resume, start, log)
+    earlier = record.earlier  # what a resumed run had done (nothing for a new one)
     ramp = study.ramp_time
     outputs = [ramp * f for f in (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)]
-    stepping = TimeStepping(dt_initial=record.earlier["dt"], dt_max=ramp / study.steps, dt_min=1e-6 * ramp)
+    stepping = TimeStepping(dt_initial=earlier["dt"], dt_max=ramp / study.steps, dt_min=1e-6 * ramp)
     # run() logs every step and every cut-back; record() logs the steps, richer: pass the cut-backs
     cutbacks = (lambda message: log(message) if "failed" in message else None) if log else None
-    steps = run(problem, ramp, stepping, output_times=outputs, on_step=record, t_start=record.earlier["t"],
-                log=cutbacks)
+    steps = run(problem, ramp, stepping, output_times=outputs, on_step=record, t_start=earlier["t"], log=cutbacks)
     last = record.close()
-    earlier = record.earlier
     summary = {"study": asdict(study),  # every setting, Table 1 and the damage parameters included
                "steps": earlier["steps"] + len(steps), "total_newton_iterations": record.newton_iterations,
                "wall_time_s": earlier["wall_time_s"] + time.perf_counter() - start,
