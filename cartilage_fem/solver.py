@@ -40,7 +40,7 @@ def reused_factorisation_options(lag: int) -> dict:
     and solve in between with GMRES preconditioned by the last factorisation, to 1e-10: within a
     step the Jacobian changes little, so a few Krylov iterations replace a new LU. The Newton
     iterates are those of exact solves to that tolerance. Meant for where the factorisation dominates
-    (on the 10k plug 3.0 s against 1.1 s for the Jacobian assembly); lag 1 is plain LU."""
+    (on the 10k plug 2.9 s against 1.1 s for the Jacobian assembly); lag 1 is plain LU."""
     if lag < 1:
         raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {lag}")
     if lag == 1:
