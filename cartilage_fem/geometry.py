@@ -145,7 +145,8 @@ def check_mesh(msh: mesh.Mesh) -> None:
     vertices = basix.geometry(getattr(basix.CellType, cell.name))
     detJ = fem.Expression(ufl.JacobianDeterminant(msh), vertices)
     num_cells = msh.topology.index_map(tdim).size_local
-    values = detJ.eval(msh, np.arange(num_cells, dtype=np.int32)).reshape(num_cells, -1)
+    # (a rank may own no cell of a small mesh: its values are an empty (0, vertices) array)
+    values = detJ.eval(msh, np.arange(num_cells, dtype=np.int32)).reshape(num_cells, vertices.shape[0])
     # Scale-free: compare |det J| with the cell's size^3 (from the bounding edge length).
     x = msh.geometry.x[msh.geometry.dofmaps[0][:num_cells]]
     size = np.ptp(x, axis=1).max(axis=1) ** 3 if num_cells else np.zeros(0)

@@ -60,6 +60,18 @@ def test_a_tangled_hexahedron_is_refused():
         check_mesh(domain.mesh)
 
 
+@pytest.mark.mpi
+def test_a_tangled_cell_is_refused_on_every_rank_also_by_ranks_without_cells():
+    # one cell on N ranks: the others own none, and must still take part in the check
+    domain = create_box(MPI.COMM_WORLD, (1.0, 1.0, 1.0), (1, 1, 1), "hexahedron")
+    assert domain.mesh.comm.allgather(domain.mesh.topology.index_map(3).size_local).count(0) >= 1
+    x = domain.mesh.geometry.x
+    origin = np.flatnonzero(np.linalg.norm(x, axis=1) < 1e-12)
+    x[origin] = [0.9, 0.9, 0.9]  # as above, on the rank that has the vertex
+    with pytest.raises(InputError, match="1 inverted"):
+        check_mesh(domain.mesh)
+
+
 def test_a_flattened_tetrahedron_is_refused():
     domain = create_box(MPI.COMM_SELF, (1.0, 1.0, 1.0), (1, 1, 1), "tetrahedron")
     domain.mesh.geometry.x[:, 2] = 0.0  # every cell flat
