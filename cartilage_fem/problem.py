@@ -28,7 +28,7 @@ from cartilage_fem.errors import CompactionLimitError, InputError
 from cartilage_fem.geometry import Domain
 from cartilage_fem.kinematics import deformation_gradient, right_cauchy_green, volume_ratio
 from cartilage_fem.materials.base import ModelContext, PermeabilityModel, SolidModel
-from cartilage_fem.solver import NewtonResult, NewtonSolver
+from cartilage_fem.solver import FractionToBoundary, NewtonResult, NewtonSolver
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ LOADS = (bc.Traction, bc.NormalPressure, RigidSphereContact)  # terms of the res
 def _joined(first: NewtonResult, then: NewtonResult) -> NewtonResult:
     """Two Newton solves of one step as one result (iterations summed, the last verdict)."""
     return NewtonResult(then.converged, first.iterations + then.iterations, then.reason,
-                        np.concatenate([first.residuals, then.residuals]))
+                        np.concatenate([first.residuals, then.residuals]), then.limited)
 
 
 class ContactDrainage:
@@ -198,13 +198,15 @@ class BiphasicProblem:
         self.contact_drainage = [ContactDrainage(self, c) for c in self.boundary_conditions
                                  if isinstance(c, DrainedOutsideContact)]
         self.dirichlet += [d.bc for d in self.contact_drainage]
-        self.newton = NewtonSolver(
-            self.residual, self.w, self.dirichlet, prefix=prefix,
-            petsc_options=petsc_options, jit_options=jit_options,
-        )
         margin = solid.compaction_margin(F)
         points, _ = basix.make_quadrature(cell, d.quadrature_degree)
         self._margin = None if margin is None else fem.Expression(margin, points)
+        # Newton steps that would squeeze the solid towards its own volume are shortened
+        limiter = None if margin is None else FractionToBoundary(margin, self.w, points)
+        self.newton = NewtonSolver(
+            self.residual, self.w, self.dirichlet, prefix=prefix,
+            petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
+        )
         self._force_forms = {}
 
     # -- set-up helpers ---------------------------------------------------------------------

@@ -8,6 +8,8 @@ command-line options win over both.
 from dataclasses import dataclass
 
 import numpy as np
+import ufl
+from dolfinx import fem
 from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assemble_vector, assign, set_bc
 from mpi4py import MPI
 from petsc4py import PETSc
@@ -57,6 +59,62 @@ class NewtonResult:
     iterations: int
     reason: int
     residuals: np.ndarray  # ||F|| at each Newton iterate, starting with the initial guess
+    limited: bool = False  # the step limiter shortened the last Newton step (see FractionToBoundary)
+
+
+class FractionToBoundary:
+    """Newton step limiter for a quantity that must stay positive, e.g. J - n_s0.
+
+    Newton's next iterate is x - lambda y (y: the Newton step). lambda starts at 1 and is halved
+    until, at every quadrature point, the margin keeps at least (1 - fraction) of its current
+    value: margin(x - lambda y) >= (1 - fraction) margin(x). This is the fraction-to-the-boundary
+    rule of interior-point methods (Wächter & Biegler 2006, Math. Program. 106, with 0.99).
+
+    Why: the volumetric stress has a barrier at J = n_s0 that stiffens like (J - n_s0)^-2 (Eq. 2),
+    or like (J - n_s0)^-1 for the osmotic pressure once damage has removed the matrix (Eq. 13).
+    Newton's linearisation of a barrier overshoots it from the soft side, and the residual beyond
+    it is NaN (the permeability's fluid fraction turns negative). Near the solution the steps are
+    small and lambda = 1: the limiter changes the path, never the converged state.
+    """
+
+    def __init__(self, margin, w: fem.Function, points: np.ndarray, fraction: float = 0.9,
+                 max_halvings: int = 30):
+        if not 0.0 < fraction < 1.0:
+            raise InputError(f"the fraction to the boundary must lie in (0, 1), got {fraction}")
+        self.fraction, self.max_halvings = fraction, max_halvings
+        self._trial = fem.Function(w.function_space)
+        self._margin = fem.Expression(ufl.replace(margin, {w: self._trial}), points)
+        msh = w.function_space.mesh
+        self._mesh, self._comm = msh, msh.comm
+        self._cells = np.arange(msh.topology.index_map(msh.topology.dim).size_local, dtype=np.int32)
+        self.last_step = 1.0  # lambda of the most recent Newton step
+
+    def _margin_at(self, x, y, step: float) -> np.ndarray:
+        self._trial.x.petsc_vec.waxpy(-step, y, x)
+        self._trial.x.scatter_forward()
+        return self._margin.eval(self._mesh, self._cells)
+
+    def _admissible(self, values: np.ndarray, floor: np.ndarray) -> bool:
+        return self._comm.allreduce(bool(np.all(values >= floor)), op=MPI.LAND)  # False for NaN
+
+    def step_length(self, x, y) -> float:
+        """The largest lambda = 2^-k (k <= max_halvings) that keeps the rule (collective)."""
+        current = self._margin_at(x, y, 0.0)
+        if not self._admissible(current, 0.0):
+            return 1.0  # x is already inadmissible: nothing to protect, the caller's check reports it
+        floor = (1.0 - self.fraction) * current
+        step = 1.0
+        for _ in range(self.max_halvings):
+            if self._admissible(self._margin_at(x, y, step), floor):
+                break
+            step *= 0.5
+        return step
+
+    def __call__(self, x, y, *args) -> None:
+        """SNES line-search pre-check: shorten the step y in place."""
+        self.last_step = self.step_length(x, y)
+        if self.last_step < 1.0:
+            y.scale(self.last_step)
 
 
 def merged_options(prefix: str, user: dict | None) -> dict:
@@ -69,7 +127,8 @@ def merged_options(prefix: str, user: dict | None) -> dict:
 class NewtonSolver:
     """A dolfinx NonlinearProblem whose solve() reports convergence instead of failing silently."""
 
-    def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None):
+    def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None,
+                 step_limiter: FractionToBoundary | None = None):
         self.prefix = prefix
         options = merged_options(prefix, petsc_options)
         self.problem = NonlinearProblem(
@@ -93,6 +152,9 @@ class NewtonSolver:
         self.snes = self.problem.solver
         self.snes.setConvergenceHistory(reset=True)
         self.snes.setFunction(self._assemble_residual, self.problem.b)
+        self.step_limiter = step_limiter
+        if step_limiter is not None:
+            self.snes.setLineSearchPreCheck(step_limiter)
         self._w, self._bcs = w, bcs  # the caller may swap conditions in this list between solves
 
     def _satisfies_dirichlet(self) -> bool:
@@ -132,6 +194,8 @@ class NewtonSolver:
             return False
 
     def solve(self) -> NewtonResult:
+        if self.step_limiter is not None:
+            self.step_limiter.last_step = 1.0
         db = PETSc.Options()
         for key, value in self._factor_options.items():
             db[f"{self.prefix}{key}"] = value
@@ -146,4 +210,5 @@ class NewtonSolver:
         residuals = np.array(self.snes.getConvergenceHistory()[0], dtype=float)
         finite = np.all(np.isfinite(self._w.x.array))
         converged = reason > 0 and self._w.function_space.mesh.comm.allreduce(finite, op=MPI.LAND)
-        return NewtonResult(bool(converged), self.snes.getIterationNumber(), reason, residuals)
+        limited = self.step_limiter is not None and self.step_limiter.last_step < 1.0
+        return NewtonResult(bool(converged), self.snes.getIterationNumber(), reason, residuals, limited)

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cartilage_fem.errors import ConvergenceError, InputError
+from cartilage_fem.errors import CompactionLimitError, ConvergenceError, InputError
 
 
 @dataclass(frozen=True)
@@ -87,7 +87,11 @@ def run(
             result = problem.solve()
             # A failed iterate that left the admissible range explains the failure best.
             failure = problem.check_state()
-            if failure is None and not result.converged:
+            if failure is None and not result.converged and result.limited:
+                failure = CompactionLimitError(
+                    f"Newton did not converge (SNES reason {result.reason}) with its last step shortened "
+                    "to keep J - n_s0 > 0: the load may ask for a compaction no finite stress reaches")
+            elif failure is None and not result.converged:
                 failure = ConvergenceError(f"Newton did not converge (SNES reason {result.reason})")
             if failure is None:
                 failure = problem.check_step()  # e.g. too much damage in one step
