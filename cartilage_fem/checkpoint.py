@@ -23,6 +23,26 @@ from mpi4py import MPI
 from cartilage_fem.errors import InputError
 
 
+def refuse_unresumable(directory: str | Path, comm, outputs=()) -> None:
+    """Before any set-up: raise InputError (on every rank) if the checkpoint in directory exists
+    but cannot be resumed here: written on another number of ranks, or without the output files
+    (paths) whose rows and frames the resumed run continues."""
+    problem = None
+    meta_file = Path(directory) / "meta.json"
+    if comm.rank == 0 and meta_file.exists():
+        ranks = json.loads(meta_file.read_text())["ranks"]
+        missing = [str(path) for path in outputs if not Path(path).exists()]
+        if ranks != comm.size:
+            problem = (f"checkpoint {directory} was written on {ranks} rank(s); "
+                       f"resume it on as many (this run has {comm.size})")
+        elif missing:
+            problem = (f"cannot resume from checkpoint {directory}: the outputs it continues are missing "
+                       f"({', '.join(missing)}); remove the checkpoint to start the run again")
+    problem = comm.bcast(problem)
+    if problem:
+        raise InputError(problem)
+
+
 class Checkpoint:
     def __init__(self, directory: str | Path, problem):
         self.directory = Path(directory)
@@ -65,10 +85,8 @@ class Checkpoint:
 
     def load(self) -> dict:
         """Put the saved state into the problem; returns the saved time, step size and counters."""
+        refuse_unresumable(self.directory, self._comm)
         meta = self._comm.bcast(json.loads(self._meta_file.read_text()) if self._comm.rank == 0 else None)
-        if meta["ranks"] != self._comm.size:
-            raise InputError(f"checkpoint {self.directory} was written on {meta['ranks']} rank(s); "
-                             f"resume it on as many (this run has {self._comm.size})")
         with np.load(self._rank_file) as saved:
             functions = self._functions()
             sizes_match = all(saved[f"f{i}"].shape == f.x.array.shape for i, f in enumerate(functions))

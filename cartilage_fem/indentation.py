@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from cartilage_fem import boundary_conditions as bc
-from cartilage_fem.checkpoint import Checkpoint
+from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
 from cartilage_fem.composition import Composition, depth_from_coordinate
 from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact
 from cartilage_fem.damage import Damage, DamageParameters
@@ -140,6 +140,8 @@ def run_study(study: IndentationStudy, out: Path, comm, log=None, domain=None, r
         if log:
             log(f"indentation at {study.rate:g} mm/min: finished before ({summary_file})")
         return comm.bcast(json.loads(summary_file.read_text()) if comm.rank == 0 else None)
+    if resume:  # before the set-up and the swelling, which take minutes on the finer plugs
+        refuse_unresumable(out / "checkpoint", comm, [out / "history.csv", out / "solution.xdmf"])
     start = time.perf_counter()
     problem, material, indenter, swelling = build(study, comm, domain)
     if log:

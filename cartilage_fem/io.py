@@ -107,7 +107,16 @@ class ScalarHistory:
         self.rows: list[dict] = []
         self._rank0 = comm.rank == 0
         if keep_until is not None:
-            self.rows = comm.bcast(_rows_until(Path(path), self.columns, *keep_until) if self._rank0 else None)
+            kept = None
+            if self._rank0:
+                try:
+                    kept = _rows_until(Path(path), self.columns, *keep_until)
+                except InputError as error:
+                    kept = error
+            kept = comm.bcast(kept)
+            if isinstance(kept, InputError):
+                raise kept  # on every rank: the others would otherwise wait for rank 0 forever
+            self.rows = kept
         if self._rank0:
             path = Path(path)
             path.parent.mkdir(parents=True, exist_ok=True)

@@ -62,12 +62,24 @@ def test_a_finished_run_is_not_repeated(comm, tmp_path, monkeypatch):
     assert run_study(STUDY, tmp_path, comm, resume=True) == json.loads(json.dumps(done))
 
 
-def test_a_checkpoint_from_another_number_of_ranks_is_refused(comm, tmp_path):
+def test_a_checkpoint_from_another_number_of_ranks_is_refused_before_any_work(comm, tmp_path, monkeypatch):
     run_study(STUDY, tmp_path, comm, domain=small_plug(comm))
     if comm.rank == 0:
         (tmp_path / "summary.json").unlink()  # as if stopped
         meta = tmp_path / "checkpoint" / "meta.json"
         meta.write_text(json.dumps({**json.loads(meta.read_text()), "ranks": comm.size + 1}))
     comm.barrier()
+    monkeypatch.setattr(indentation, "build", lambda *args, **kwargs: pytest.fail("set up a doomed resume"))
     with pytest.raises(InputError, match="rank"):
+        run_study(STUDY, tmp_path, comm, domain=small_plug(comm), resume=True)
+
+
+def test_a_checkpoint_without_its_history_is_refused_before_any_work(comm, tmp_path, monkeypatch):
+    run_study(STUDY, tmp_path, comm, domain=small_plug(comm))
+    if comm.rank == 0:
+        (tmp_path / "summary.json").unlink()  # as if stopped
+        (tmp_path / "history.csv").unlink()  # and then the history lost
+    comm.barrier()
+    monkeypatch.setattr(indentation, "build", lambda *args, **kwargs: pytest.fail("set up a doomed resume"))
+    with pytest.raises(InputError, match="history.csv"):
         run_study(STUDY, tmp_path, comm, domain=small_plug(comm), resume=True)
