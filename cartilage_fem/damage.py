@@ -17,15 +17,17 @@ relaxation at nearly fixed load, until it is stable again.
 Maximum degradation (an option, off by default): the stress can use min(D, max_degradation) in
 Eq. 13, so that a fully damaged point keeps (1 - max_degradation) of its stiffness (the "maximum
 degradation" that finite-element codes' damage models offer). The default 1 is Eq. 13 exactly.
-Measured on the 10k plug at 120 mm/min, where Newton fails at every step size at 29.8 %
-compression (fully damaged matrix under the indenter squeezed towards J = n_s0):
+It was made for the 10k plug at 120 mm/min, where Newton then failed at every step size at 29.8 %
+compression (full Newton steps squeezed fully damaged matrix under the indenter past J = n_s0).
+The Newton step limiter (solver.FractionToBoundary) has since removed that failure with Eq. 13
+as it is; measured with the floor, before the limiter:
 - 0.999 carries the run to 30 %, but the floor is not small on the fibres: a broken fibre at
   log strain 0.3 still carries 0.1 % of E1 (exp(S1 0.3) - 1) = 0.3 MPa, as much as the intact
   matrix. The results depart from Eq. 13 as soon as the first fibre passes D = 0.999 (~16 %
   compression): at 25 % the matrix-damaged volume under the indenter is half.
 - A floor on the matrix alone does not help: the run fails at the same place.
-- 0.9999 (every constituent), resumed from the run's 28.4 % checkpoint, reaches 30 % too, with
-  the force at 29 % within 0.3 % of Eq. 13's; a full run with it was not made.
+- 0.9999 (every constituent) is a small perturbation: a full run stays within 0.9 % of Eq. 13 in
+  force and 7 % in matrix-damaged volume (benchmarks/measured/README.md).
 """
 
 from dataclasses import dataclass

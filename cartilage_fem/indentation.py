@@ -114,7 +114,8 @@ def build(study: IndentationStudy, comm, domain=None):
     # Where a node enters contact the consistent penalty tangent is indefinite sideways and the
     # backtracking line search crawls: on the 5k plug steps failed after 25 iterations at any dt
     # (the stepper crept up to one indenter position), and the Hertz test saw the same. Full
-    # Newton steps pass there in 4-5 iterations; a step that overshoots (NaN) is cut back.
+    # Newton steps pass there in 4-5 iterations. Steps towards J = n_s0 are still shortened by the
+    # problem's step limiter (a pre-check, not a line search), and a failed step is cut back.
     options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag)}
     problem = BiphasicProblem(domain, material, material.permeability(), loading, petsc_options=options)
     return problem, material, indenter, swelling
