@@ -72,9 +72,10 @@ class FractionToBoundary:
 
     Why: the volumetric stress has a barrier at J = n_s0 that stiffens like (J - n_s0)^-2 (Eq. 2),
     or like (J - n_s0)^-1 for the osmotic pressure once damage has removed the matrix (Eq. 13).
-    Newton's linearisation of a barrier overshoots it from the soft side, and the residual beyond
-    it is NaN (the permeability's fluid fraction turns negative). Near the solution the steps are
-    small and lambda = 1: the limiter changes the path, never the converged state.
+    Newton's linearisation of a barrier overshoots it from the soft side, into states where the law
+    means nothing (J <= n_s0; on the 10k indentation the residual there was NaN at every dt).
+    Near the solution the steps are small and lambda = 1: the limiter changes Newton's path, not
+    the equations it solves.
     """
 
     def __init__(self, margin, w: fem.Function, points: np.ndarray, fraction: float = 0.9,
