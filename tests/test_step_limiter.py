@@ -49,7 +49,7 @@ def test_a_compressive_load_beyond_the_linear_range_reaches_equilibrium_in_one_s
     # T = 2 MPa on the Eq. 2 solid: the first Newton step from J = 1 with the initial confined modulus
     # H_A = G (2 + n_s0 / (1 - n_s0)) = 1.74 MPa goes to J = 1 - 2 / 1.74 < 0, where Eq. 2 is NaN.
     # With full Newton steps (the indentation study's line search) the solve must still converge,
-    # to the closed-form J. One long step: drained equilibrium (p ~ 1e-7 of T).
+    # to the closed-form J. One long step: drained equilibrium (|p| < 1e-8 T, measured).
     T = 2.0
 
     def equilibrium_solve(limited: bool):
