@@ -111,10 +111,10 @@ class ScalarHistory:
             if self._rank0:
                 try:
                     kept = _rows_until(Path(path), self.columns, *keep_until)
-                except InputError as error:
+                except (InputError, OSError) as error:  # wrong columns, or no file to continue
                     kept = error
             kept = comm.bcast(kept)
-            if isinstance(kept, InputError):
+            if isinstance(kept, Exception):
                 raise kept  # on every rank: the others would otherwise wait for rank 0 forever
             self.rows = kept
         if self._rank0:

@@ -83,3 +83,11 @@ def test_a_checkpoint_without_its_history_is_refused_before_any_work(comm, tmp_p
     monkeypatch.setattr(indentation, "build", lambda *args, **kwargs: pytest.fail("set up a doomed resume"))
     with pytest.raises(InputError, match="history.csv"):
         run_study(STUDY, tmp_path, comm, domain=small_plug(comm), resume=True)
+
+
+@pytest.mark.mpi
+def test_a_history_that_cannot_be_read_stops_every_rank(comm, tmp_path):
+    # rank 0 reads the file; the others must get its error, not wait for rows forever
+    missing = comm.bcast(str(tmp_path / "history.csv"))
+    with pytest.raises(FileNotFoundError):
+        ScalarHistory(missing, ["t_s"], comm, keep_until=("t_s", 1.0))
