@@ -141,9 +141,11 @@ class Damage:
         return self._integrity(i)
 
     def matrix_integrity(self):
+        """1 - D_m (Eq. 13), as used by the stress."""
         return self._integrity(self.num_fibres)
 
     def _integrity(self, k):
+        """1 - D of constituent k (fibres 0..n-1, then the matrix), D capped at max_degradation."""
         cap = self.parameters.max_degradation
         D = self._in_form[k]
         # at the default the form is Eq. 13 as written (and its compiled kernels stay valid)
