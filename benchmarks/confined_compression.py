@@ -24,9 +24,6 @@ Times are the maximum over the ranks. Run from the repository root:
 """
 
 import argparse
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
@@ -34,14 +31,14 @@ import numpy as np
 
 # cartilage_fem first: it loads the wheel's MPI and PETSc before mpi4py and petsc4py are imported.
 from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.materials import NeoHookeanMatrix, StrainDependentPermeability
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.time_stepping import TimeStepping, run
 from mpi4py import MPI
 from petsc4py import PETSc
 # benchmarks/table.py (the script's folder is on sys.path)
-from table import Table, add_rank_sweep_arguments, report_rank_sweep
+from table import Table, add_rank_sweep_arguments, report_rank_sweep, run_sweep
 
 MESHES = {"small": (3, 15), "medium": (5, 25), "large": (7, 35)}  # (cells_xy, cells_z)
 RAMP_TIME, T_END, COMPRESSION = 10.0, 50.0, -0.1  # s, s, mm
@@ -93,7 +90,7 @@ def measure(comm: MPI.Comm, mesh: str) -> dict:
         "ranks": comm.size,
         "mesh": mesh,
         "cells": domain.mesh.topology.index_map(3).size_global,
-        "dofs": problem.newton.problem.x.getSize(),
+        "dofs": problem.w.x.petsc_vec.getSize(),
         "steps": len(history),
         "newton_per_step": newton / len(history),
         "newton": newton,
@@ -109,13 +106,8 @@ TABLE = Table(COLUMNS)
 
 def run_all(sizes, ranks, mpiexec: str) -> list[dict]:
     """This script under `mpiexec -n N` for each N in turn (their own tables pass through); the rows."""
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "rows.csv"
-        for n in ranks:
-            print(f"\n-- {n} rank(s)", flush=True)
-            command = [mpiexec, "-n", str(n), sys.executable, __file__, "--sizes", *sizes, "--csv", str(path)]
-            subprocess.run(command, check=True)
-        return TABLE.read_csv(path)
+    return run_sweep(TABLE, mpiexec, __file__, [(n, ["--sizes", *sizes]) for n in ranks],
+                     before=lambda n: print(f"\n-- {n} rank(s)", flush=True))
 
 
 def main() -> None:

@@ -19,7 +19,7 @@ from pathlib import Path
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
 from mpi4py import MPI
 
-from cartilage_fem.indentation import IndentationStudy, run_study
+from cartilage_fem.studies.indentation import IndentationStudy, run_study
 
 # (label, file suffix, function name, use own time instead of cumulative)
 PARTS = (

@@ -16,7 +16,7 @@ import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries
 from dolfinx.fem.petsc import assemble_matrix
 from mpi4py import MPI
 
-from cartilage_fem.indentation import IndentationStudy, build
+from cartilage_fem.studies.indentation import IndentationStudy, build
 
 
 def timed(comm, action) -> float:
@@ -33,7 +33,7 @@ def main(argv=None):
     args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
     problem = build(IndentationStudy(level=args.level), comm)[0]
-    jacobian, bcs = problem.newton.problem.J, problem.dirichlet
+    jacobian, bcs = problem.newton.jacobian, problem.dirichlet
     A = assemble_matrix(jacobian, bcs=bcs)
     A.assemble()
 

@@ -33,25 +33,23 @@ is that case's. Run from the repository root:
 import argparse
 import ctypes
 import resource
-import subprocess
-import sys
-import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
 # cartilage_fem first: it loads the wheel's MPI and PETSc before mpi4py and petsc4py are imported.
+from cartilage_fem.materials.damage import DamageParameters
 from cartilage_fem.nonlocal_averaging import NonlocalAverage
 from cartilage_fem.quadrature import quadrature_space
 from dolfinx import fem, mesh
 from mpi4py import MPI
 from petsc4py import PETSc
 # benchmarks/table.py (the script's folder is on sys.path)
-from table import Table, add_rank_sweep_arguments, report_rank_sweep
+from table import Table, add_rank_sweep_arguments, report_rank_sweep, run_sweep
 
 BOX = (1.0, 1.0, 0.5)  # mm
-LENGTH = 0.025  # mm
+LENGTH = DamageParameters().length  # mm, the paper's l
 CASES = {"h0.1-q2": (0.1, 2), "h0.07-q2": (0.07, 2), "h0.05-q2": (0.05, 2), "h0.07-q4": (0.07, 4)}
 APPLY_REPEATS, BLOCK_REPEATS, BLOCK_FIELDS = 20, 10, 10
 
@@ -162,16 +160,9 @@ TABLE = Table(COLUMNS)
 def run_all(cases, ranks, mpiexec: str) -> list[dict]:
     """This script under `mpiexec -n N`, one process group per case and N (so that the peak
     memory is the case's own); their rows."""
-    with tempfile.TemporaryDirectory() as tmp:
-        path = Path(tmp) / "rows.csv"
-        print(TABLE.header(), flush=True)
-        for n in ranks:
-            for case in cases:
-                command = [mpiexec, "-n", str(n), sys.executable, __file__, "--cases", case,
-                           "--csv", str(path), "--quiet"]
-                subprocess.run(command, check=True)
-                print(TABLE.line(TABLE.read_csv(path)[-1]), flush=True)
-        return TABLE.read_csv(path)
+    print(TABLE.header(), flush=True)
+    return run_sweep(TABLE, mpiexec, __file__, [(n, ["--cases", case, "--quiet"]) for n in ranks for case in cases],
+                     after=lambda rows: print(TABLE.line(rows[-1]), flush=True))
 
 
 def main() -> None:

@@ -2,7 +2,9 @@
 
 import argparse
 import csv
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 
@@ -47,6 +49,22 @@ def add_rank_sweep_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--ranks", nargs="+", type=int, default=[1, 2], help="rank counts for --all")
     parser.add_argument("--mpiexec", default=str(Path(sys.executable).parent / "mpiexec"),
                         help="MPI launcher for --all (default: the one beside this Python)")
+
+
+def run_sweep(table: Table, mpiexec: str, script: str, runs, before=None, after=None) -> list[dict]:
+    """Run script under `mpiexec -n N` with extra arguments, for each (N, arguments) of runs, each
+    appending its rows to one CSV (--csv); before(N) and after(rows so far) are called around each
+    run. Returns all the rows."""
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "rows.csv"
+        for n, arguments in runs:
+            if before:
+                before(n)
+            subprocess.run([mpiexec, "-n", str(n), sys.executable, script, *arguments, "--csv", str(path)],
+                           check=True)
+            if after:
+                after(table.read_csv(path))
+        return table.read_csv(path)
 
 
 def report_rank_sweep(table: Table, rows: list[dict], csv_path: Path | None) -> None:

@@ -18,9 +18,8 @@ import os
 from pathlib import Path
 
 import numpy as np
-from mpi4py import MPI
-
 from cartilage_fem.errors import InputError
+from cartilage_fem.parallel import any_rank
 
 
 def refuse_unresumable(directory: str | Path, comm, outputs=()) -> None:
@@ -44,14 +43,12 @@ def refuse_unresumable(directory: str | Path, comm, outputs=()) -> None:
 
 
 class Checkpoint:
+    """The restart files of one run in a directory: save after an accepted step, load to resume."""
+
     def __init__(self, directory: str | Path, problem):
         self.directory = Path(directory)
         self.problem = problem
         self._comm = problem.domain.mesh.comm
-
-    def _functions(self):
-        multipliers = [f for contact in self.problem.contacts for f in contact.internal_state()]
-        return [self.problem.w, self.problem.w_n, *self.problem.solid.internal_state(), *multipliers]
 
     @property
     def _rank_file(self) -> Path:
@@ -62,18 +59,18 @@ class Checkpoint:
         return self.directory / "meta.json"
 
     def exists(self) -> bool:
+        """A complete checkpoint is there (collective)."""
         return self._comm.bcast(self._meta_file.exists() if self._comm.rank == 0 else None)
 
     def save(self, t: float, dt: float, **counters) -> None:
+        """Write the problem's state at time t (s), the next step size dt and counters (collective)."""
         if self._comm.rank == 0:
             self.directory.mkdir(parents=True, exist_ok=True)
             if self._meta_file.exists():
                 self._meta_file.unlink()  # the rank files are about to change
         self._comm.barrier()
-        arrays = {f"f{i}": f.x.array for i, f in enumerate(self._functions())}
-        arrays.update({f"drained{i}": d.drained for i, d in enumerate(self.problem.contact_drainage)})
         partial = self._rank_file.with_suffix(".partial.npz")
-        np.savez(partial, **arrays)
+        np.savez(partial, **self.problem.state())
         os.replace(partial, self._rank_file)
         self._comm.barrier()
         if self._comm.rank == 0:
@@ -88,13 +85,9 @@ class Checkpoint:
         refuse_unresumable(self.directory, self._comm)
         meta = self._comm.bcast(json.loads(self._meta_file.read_text()) if self._comm.rank == 0 else None)
         with np.load(self._rank_file) as saved:
-            functions = self._functions()
-            sizes_match = all(saved[f"f{i}"].shape == f.x.array.shape for i, f in enumerate(functions))
-            if self._comm.allreduce(not sizes_match, op=MPI.LOR):
-                raise InputError(f"checkpoint {self.directory} does not fit this problem (another mesh, "
-                                 "discretisation or material?)")
-            for i, f in enumerate(functions):
-                f.x.array[:] = saved[f"f{i}"]
-            for i, drainage in enumerate(self.problem.contact_drainage):
-                drainage.select(saved[f"drained{i}"])
+            arrays = {key: saved[key] for key in saved.files}
+        if any_rank(self._comm, not self.problem.state_fits(arrays)):
+            raise InputError(f"checkpoint {self.directory} does not fit this problem (another mesh, "
+                             "discretisation or material?)")
+        self.problem.load_state(arrays)
         return meta

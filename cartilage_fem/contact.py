@@ -1,8 +1,8 @@
 """Frictionless contact of a face with a rigid sphere (an indenter), by penalty.
 
 For a point of the face at its current position x = X + u, the gap to a sphere of radius R
-centred at c is g = |x - c| - R (negative: penetration). The contact pressure is
-p_c = eps_N <-g>_+, pushing the face along n_c = (x - c)/|x - c|, away from the centre; its work
+centred at c is ``g = |x - c| - R`` (negative: penetration). The contact pressure is
+p_c = eps_N <-g>_+, pushing the face along ``n_c = (x - c)/|x - c|``, away from the centre; its work
 enters the weak form as -∫ p_c n_c · v dA (reference area), and ufl.derivative of that term is the
 consistent Jacobian. [choice] Penalty: the penetration at a contact pressure p is p / eps_N, so
 eps_N is chosen large against the tissue's stiffness over the element size.
@@ -20,15 +20,17 @@ from dataclasses import dataclass
 import numpy as np
 import ufl
 from dolfinx import fem
-from mpi4py import MPI
+from scipy.spatial import cKDTree
 
 from cartilage_fem.errors import InputError
+from cartilage_fem.parallel import any_rank, assemble_global_scalar, global_max
 
 
 @dataclass(frozen=True)
 class RigidSphereContact:
     """boundary: the face that can touch; radius (mm); centre(t): the sphere's centre (mm) at
-    time t; penalty: eps_N in MPa/mm."""
+    time t, relative to the contact term's origin (0 unless placed with
+    SphereContactTerm.set_origin, e.g. on the swollen surface); penalty: eps_N in MPa/mm."""
 
     boundary: str | int
     radius: float
@@ -48,7 +50,7 @@ class RigidSphereContact:
 
 
 def sphere_gap(x, centre, radius):
-    """g = |x - c| - R, and the unit normal of the sphere at the closest point, (x - c)/|x - c|."""
+    """``g = |x - c| - R``, and the unit normal of the sphere at the closest point, ``(x - c)/|x - c|``."""
     d = x - centre
     distance = ufl.sqrt(ufl.dot(d, d))
     return distance - radius, d / distance
@@ -63,7 +65,8 @@ def contact_pressure(gap, penalty, multiplier=0.0):
 class DrainedOutsideContact:
     """Free-draining (p = 0) where the face is out of contact with the sphere of `contact`, sealed
     where it touches. The drained set is re-selected after each Newton solve and the step solved
-    again until it no longer changes (dolfinx-notes: robust, where a smooth Robin switch leaked)."""
+    again until it no longer changes (robust, where a smooth Robin-type switch leaked fluid at the
+    contact edge and a sharp one chattered)."""
 
     contact: RigidSphereContact
     max_updates: int = 10
@@ -76,27 +79,29 @@ class DrainedOutsideContact:
 class SphereContactTerm:
     """The weak-form term of one RigidSphereContact and what is reported about it each step."""
 
-    def __init__(self, condition: RigidSphereContact, u, v, ds, msh, facets=None, degree: int = 2):
-        """facets (of the face) and degree (of the displacement): for penetration() and augmentations."""
+    def __init__(self, condition: RigidSphereContact, u, v, ds, msh, facets, degree: int):
+        """u, v: the displacement and its test function; ds: the face's measure; facets: the
+        face's facets; degree: the displacement's (the nodes where penetration is reported and
+        the augmented-Lagrangian multiplier lives)."""
         self.condition = condition
+        self.origin = fem.Constant(msh, np.zeros(3))
+        self.engaged = fem.Constant(msh, 1.0)  # 0: the sphere is not there (e.g. while swelling)
         self.centre = fem.Constant(msh, np.asarray(condition.centre(0.0), dtype=float))
         x = ufl.SpatialCoordinate(msh) + u
-        gap, normal = sphere_gap(x, self.centre, condition.radius)
+        gap, normal = sphere_gap(x, self.origin + self.centre, condition.radius)
         self.multiplier = None
-        if facets is not None:  # the gap at the displacement's nodes: penetration reports
-            V = fem.functionspace(msh, ("Lagrange", degree))
-            points = V.element.interpolation_points
-            self._gap = fem.Function(V)
-            self._gap_expression = fem.Expression(gap, points)
-            self._face_dofs = fem.locate_dofs_topological(V, 2, facets)
+        V = fem.functionspace(msh, ("Lagrange", degree))
+        points = V.element.interpolation_points
+        self._gap = fem.Function(V)
+        self._gap_expression = fem.Expression(gap, points)
+        self._face_dofs = fem.locate_dofs_topological(V, 2, facets)
         if condition.augmentations:
-            if facets is None:
-                raise InputError("augmented-Lagrangian contact needs the face's facets")
             # lambda at the same nodes: nodal values of p_c are the Uzawa updates there
             self.multiplier = fem.Function(V, name="contact_multiplier")
             self._multiplier_n = fem.Function(V)
             self._update = fem.Expression(contact_pressure(gap, condition.penalty, self.multiplier), points)
-        pressure = contact_pressure(gap, condition.penalty, 0.0 if self.multiplier is None else self.multiplier)
+        pressure = self.engaged * contact_pressure(gap, condition.penalty,
+                                                   0.0 if self.multiplier is None else self.multiplier)
         self.external_work = pressure * ufl.dot(normal, v) * ds
         self._force = fem.form(pressure * normal[2] * ds)
         self._area = fem.form(ufl.conditional(ufl.lt(gap, 0.0), 1.0, 0.0) * ds)
@@ -105,11 +110,19 @@ class SphereContactTerm:
     def set_time(self, t: float) -> None:
         self.centre.value[:] = self.condition.centre(t)
 
+    def engage(self, engaged: bool) -> None:
+        """Switch the contact on (the default) or off (no contact pressure whatever the gap)."""
+        self.engaged.value = 1.0 if engaged else 0.0
+
+    def set_origin(self, point) -> None:
+        """Place the sphere: from now on its centre is point + centre(t) (mm), e.g. an indenter
+        that touches the free-swollen surface at t = 0."""
+        self.origin.value[:] = np.asarray(point, dtype=float)
+
     def penetration(self) -> float:
         """Largest penetration -g (mm, >= 0) at the face's nodes in the current state."""
         self._gap.interpolate(self._gap_expression)
-        local = -float(self._gap.x.array[self._face_dofs].min(initial=np.inf))
-        return max(0.0, self._comm.allreduce(local, op=MPI.MAX))
+        return max(0.0, global_max(self._comm, -self._gap.x.array[self._face_dofs]))
 
     # -- augmented Lagrangian ----------------------------------------------------------------
     def augment(self) -> bool:
@@ -137,12 +150,66 @@ class SphereContactTerm:
 
     def gap_at(self, X: np.ndarray, u: np.ndarray) -> np.ndarray:
         """g at reference points X (n, 3) displaced by u (n, 3), with the sphere where it is now."""
-        return np.linalg.norm(X + u - self.centre.value, axis=1) - self.condition.radius
+        return np.linalg.norm(X + u - self.origin.value - self.centre.value, axis=1) - self.condition.radius
 
     def force(self) -> float:
         """Axial force (N) the indenter exerts on the body (negative: pushing down)."""
-        return self._comm.allreduce(fem.assemble_scalar(self._force), op=MPI.SUM)
+        return assemble_global_scalar(self._force)
 
     def contact_area(self) -> float:
         """Reference area (mm^2) of the face in contact; for a quarter model pi a^2 / 4."""
-        return self._comm.allreduce(fem.assemble_scalar(self._area), op=MPI.SUM)
+        return assemble_global_scalar(self._area)
+
+
+class ContactDrainage:
+    """The p = 0 condition of a DrainedOutsideContact: on the pressure dofs of the face that are
+    out of contact with the sphere of its contact term.
+
+    The drained set is chosen from the gap at the pressure nodes (the displacement interpolated
+    to the pressure's Lagrange degree, exact at the vertices). The problem that owns it asks for
+    the new set after each Newton solve (`update`) and rebuilds its Dirichlet conditions from
+    `bc` when the set has changed.
+    """
+
+    def __init__(self, condition: DrainedOutsideContact, term: "SphereContactTerm", W, facets,
+                 displacement, pressure_degree: int):
+        self.condition, self.term = condition, term
+        sub = W.sub(1)
+        collapsed, _ = sub.collapse()
+        self._sub = sub
+        self._w_dofs, self._p_dofs = fem.locate_dofs_topological((sub, collapsed), 2, facets)
+        self._zero = fem.Function(collapsed)
+        self._nodes = collapsed.tabulate_dof_coordinates()[self._p_dofs]
+        self._displacement = displacement
+        V1 = fem.functionspace(W.mesh, ("Lagrange", pressure_degree, (3,)))
+        self._u1 = fem.Function(V1)
+        _, self._u_index = cKDTree(V1.tabulate_dof_coordinates()).query(self._nodes)
+        self._comm = W.mesh.comm
+        self.owned = self._p_dofs < collapsed.dofmap.index_map.size_local  # nodes this rank owns
+        self.drained = np.ones(self._p_dofs.size, dtype=bool)
+        self.bc = self._make_bc()
+
+    def _make_bc(self):
+        dofs = [self._w_dofs[self.drained], self._p_dofs[self.drained]]
+        return fem.dirichletbc(self._zero, dofs, self._sub)
+
+    def gap(self) -> np.ndarray:
+        """The gap (mm) at the face's pressure nodes in the current state."""
+        self._u1.interpolate(self._displacement)
+        return self.term.gap_at(self._nodes, self._u1.x.array.reshape(-1, 3)[self._u_index])
+
+    def pressure(self, state) -> np.ndarray:
+        """The fluid pressure (MPa) at the face's pressure nodes, from the mixed state Function."""
+        return state.x.array[self._w_dofs]
+
+    def update(self) -> bool:
+        """Re-select the drained dofs from the current gap; True if the set changed (on any rank)."""
+        return self.select(self.gap() > 0.0)
+
+    def select(self, drained: np.ndarray) -> bool:
+        """Drain exactly these of the face's pressure dofs; True if the set changed (on any rank)."""
+        changed = any_rank(self._comm, bool(np.any(drained != self.drained)))
+        if changed:
+            self.drained = np.asarray(drained, dtype=bool)
+            self.bc = self._make_bc()
+        return changed

@@ -9,6 +9,10 @@ class ConvergenceError(RuntimeError):
     """Newton failed even at the smallest allowed time step."""
 
 
+class DamageIncrementError(ConvergenceError):
+    """A step would increase damage by more than allowed: repeat it with a smaller time step."""
+
+
 class CompactionLimitError(ConvergenceError):
     """The solid was driven to (or beyond) its own solid volume, J <= n_s0.
 

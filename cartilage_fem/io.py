@@ -7,6 +7,8 @@ averages (DG0).
 """
 
 import csv
+import json
+import os
 from pathlib import Path
 
 import basix.ufl
@@ -58,7 +60,7 @@ class XDMFSeries:
         self._problem = problem
         degree = problem.discretisation.quadrature_degree
         self._averages = [CellAverage(expr, msh, name, degree)
-                          for name, expr in problem.solid.output_fields(problem.F).items()]
+                          for name, expr in problem.solid.output_fields(problem.deformation_gradient).items()]
         self._static = [] if append else list(static_fields)
         self._file = io.XDMFFile(msh.comm, str(self.path), "a" if append else "w")
         if not append:
@@ -86,14 +88,15 @@ class XDMFSeries:
         self.close()
 
 
-def rank0_logger(comm: MPI.Comm):
-    """A print function that prints (flushed) on rank 0 only: progress of long runs."""
-
-    def log(message: str) -> None:
-        if comm.rank == 0:
-            print(message, flush=True)
-
-    return log
+def write_json(path: str | Path, data, comm: MPI.Comm = MPI.COMM_WORLD) -> None:
+    """Write data as JSON on rank 0 of comm, atomically (a reader never sees half a file);
+    numpy numbers are written as floats."""
+    if comm.rank == 0:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        partial = path.with_name(path.name + ".partial")
+        partial.write_text(json.dumps(data, indent=2, default=float))
+        os.replace(partial, path)
 
 
 class ScalarHistory:

@@ -1,4 +1,4 @@
-"""Finite-strain kinematics in the reference (total Lagrangian) configuration."""
+"""Finite-strain kinematics of the mixture in the reference (total Lagrangian) configuration."""
 
 import ufl
 
@@ -21,6 +21,15 @@ def left_cauchy_green(F):
 def right_cauchy_green(F):
     """C = F^T F."""
     return F.T * F
+
+
+def current_fluid_fraction(J, n_f0):
+    """n_f = (n_f0 - 1 + J) / J: fluid volume per unit current mixture volume.
+
+    Both constituents are intrinsically incompressible, so all volume change J is fluid gained or
+    lost: the solid keeps its reference volume n_s0 = 1 - n_f0 per unit reference volume.
+    """
+    return (n_f0 - 1.0 + J) / J
 
 
 def nominal_stress(sigma, F):

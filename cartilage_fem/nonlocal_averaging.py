@@ -3,11 +3,11 @@
 Párraga Quiroga et al. (2017), after Pijaudier-Cabot & Bažant (1987): the strain that drives damage
 at a point x_i is the weighted average of the local strain over a neighbourhood of size l,
 
-  f̄_i = Σ_j w_ij f_j,   w_ij = α0(|x_i - x_j|) V_j / Σ_k α0(|x_i - x_k|) V_k,   α0(r) = exp(-r²/(2 l²)),
+  ``f̄_i = Σ_j w_ij f_j,   w_ij = α0(|x_i - x_j|) V_j / Σ_k α0(|x_i - x_k|) V_k,   α0(r) = exp(-r²/(2 l²))``,
 
 summed over the quadrature points of the body within the truncation radius R = cutoff * l (the
 Gaussian is 1.1 % of its peak at 3 l). V_j is the volume a point stands for (quadrature weight ×
-|det J|), so the sum is a quadrature of the continuous average. Dividing each row by its own sum
+``|det J|``), so the sum is a quadrature of the continuous average. Dividing each row by its own sum
 makes a constant field come back exactly, also near the boundary, where the neighbourhood is cut
 by the surface [choice: normalised weights, the usual treatment of boundaries].
 
@@ -85,7 +85,7 @@ class NonlocalAverage:
 
     @property
     def bytes_per_point(self) -> float:
-        """Memory of the weights per quadrature point: CSR storage, a scalar and a column index per
+        """Memory of the weights per quadrature point. CSR storage: a scalar and a column index per
         weight plus a row pointer per row (PETSc's own accounting, getInfo()['memory'], is not
         kept by every PETSc build)."""
         scalar, index = np.dtype(PETSc.ScalarType).itemsize, np.dtype(PETSc.IntType).itemsize
@@ -170,7 +170,7 @@ def check_inputs(Q, length, cutoff) -> None:
 
 
 def point_volumes(Q) -> np.ndarray:
-    """V_j = quadrature weight × |det J| of every owned point: the assembled ∫ v_j dx of Q's test
+    """V_j = quadrature weight × ``|det J|`` of every owned point: the assembled ∫ v_j dx of Q's test
     functions (a quadrature test function imposes its own points on the integral). Each point
     belongs to one cell, so owned entries are complete; the reverse scatter makes sure anyway."""
     b = fem.assemble_vector(fem.form(ufl.TestFunction(Q) * ufl.dx))

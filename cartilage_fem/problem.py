@@ -20,14 +20,14 @@ import basix.ufl
 import numpy as np
 import ufl
 from dolfinx import default_scalar_type, fem
-from mpi4py import MPI
 
 from cartilage_fem import boundary_conditions as bc
-from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact, SphereContactTerm
+from cartilage_fem.contact import ContactDrainage, DrainedOutsideContact, RigidSphereContact, SphereContactTerm
 from cartilage_fem.errors import CompactionLimitError, InputError
-from cartilage_fem.geometry import Domain
-from cartilage_fem.kinematics import deformation_gradient, right_cauchy_green, volume_ratio
+from cartilage_fem.geometry.domain import Domain
+from cartilage_fem.kinematics import deformation_gradient, nominal_stress, right_cauchy_green, volume_ratio
 from cartilage_fem.materials.base import ModelContext, PermeabilityModel, SolidModel
+from cartilage_fem.parallel import assemble_global_scalar, global_min
 from cartilage_fem.solver import FractionToBoundary, NewtonResult, NewtonSolver
 
 
@@ -54,52 +54,6 @@ def _joined(first: NewtonResult, then: NewtonResult) -> NewtonResult:
     """Two Newton solves of one step as one result (iterations summed, the last verdict)."""
     return NewtonResult(then.converged, first.iterations + then.iterations, then.reason,
                         np.concatenate([first.residuals, then.residuals]), then.limited)
-
-
-class ContactDrainage:
-    """The p = 0 condition on the part of a face that is out of contact (DrainedOutsideContact)."""
-
-    def __init__(self, problem, condition: DrainedOutsideContact):
-        self.condition, self.problem = condition, problem
-        self.term = next(c for c in problem.contacts if c.condition is condition.contact)
-        facets = problem.domain.facets(problem.domain.tag(condition.boundary))
-        sub = problem.W.sub(1)
-        collapsed, _ = sub.collapse()
-        self._sub = sub
-        self._w_dofs, self._p_dofs = fem.locate_dofs_topological((sub, collapsed), 2, facets)
-        self._zero = fem.Function(collapsed)
-        self.X = collapsed.tabulate_dof_coordinates()[self._p_dofs]
-        # displacement at the pressure nodes: u interpolated to P1 (exact at the vertices)
-        V1 = fem.functionspace(problem.domain.mesh, ("Lagrange", problem.discretisation.pressure_degree, (3,)))
-        self._u1 = fem.Function(V1)
-        from scipy.spatial import cKDTree
-
-        _, self._u_index = cKDTree(V1.tabulate_dof_coordinates()).query(self.X)
-        self.drained = np.ones(self._p_dofs.size, dtype=bool)
-        self.bc = self._make_bc()
-
-    def _make_bc(self):
-        dofs = [self._w_dofs[self.drained], self._p_dofs[self.drained]]
-        return fem.dirichletbc(self._zero, dofs, self._sub)
-
-    def gap(self) -> np.ndarray:
-        self._u1.interpolate(self.problem.displacement)
-        return self.term.gap_at(self.X, self._u1.x.array.reshape(-1, 3)[self._u_index])
-
-    def update(self) -> bool:
-        """Re-select the drained dofs from the current gap; True if the set changed (on any rank)."""
-        return self.select(self.gap() > 0.0)
-
-    def select(self, drained: np.ndarray) -> bool:
-        """Drain exactly these of the face's pressure dofs; True if the set changed (on any rank)."""
-        changed = bool(np.any(drained != self.drained))
-        changed = self.problem.domain.mesh.comm.allreduce(changed, op=MPI.LOR)
-        if changed:
-            self.drained = np.asarray(drained, dtype=bool)
-            position = self.problem.dirichlet.index(self.bc)
-            self.bc = self._make_bc()
-            self.problem.dirichlet[position] = self.bc  # the list the solver holds
-        return changed
 
 
 class PrescribedValue:
@@ -174,11 +128,11 @@ class BiphasicProblem:
         v, q = ufl.split(self._test)
 
         solid.bind(ModelContext(msh, self.dt, d.quadrature_degree))
-        self.F = F = deformation_gradient(u)
+        self.deformation_gradient = F = deformation_gradient(u)  # UFL, of the current iterate
         J = volume_ratio(F)
         J_n = volume_ratio(deformation_gradient(u_n))
         sigma_eff = solid.cauchy_stress(F)
-        P = J * (sigma_eff - p * ufl.Identity(3)) * ufl.inv(F).T
+        P = nominal_stress(sigma_eff - p * ufl.Identity(3), F)
         k = permeability(F)
         darcy = J * k * ufl.dot(ufl.inv(right_cauchy_green(F)), ufl.grad(p))
 
@@ -188,16 +142,19 @@ class BiphasicProblem:
         self.contacts = [SphereContactTerm(c, u, v, self.ds(domain.tag(c.boundary)), msh,
                                            domain.facets(domain.tag(c.boundary)), d.displacement_degree)
                          for c in self.boundary_conditions if isinstance(c, RigidSphereContact)]
+        terms = {term.condition: term for term in self.contacts}
         external = self._external_load_terms(v, F)
         for contact in self.contacts:
             external = contact.external_work if external is None else external + contact.external_work
         self.residual = momentum + mass - external if external is not None else momentum + mass
 
         self._prescribed = self._prescribed_values(self.boundary_conditions)
-        self.dirichlet = [p.bc for p in self._prescribed]
-        self.contact_drainage = [ContactDrainage(self, c) for c in self.boundary_conditions
-                                 if isinstance(c, DrainedOutsideContact)]
-        self.dirichlet += [d.bc for d in self.contact_drainage]
+        self.contact_drainage = [
+            ContactDrainage(c, terms[c.contact], self.W, domain.facets(domain.tag(c.boundary)),
+                            self.displacement, d.pressure_degree)
+            for c in self.boundary_conditions if isinstance(c, DrainedOutsideContact)]
+        self.dirichlet = []  # the list the Newton solver holds: rebuilt in place, never replaced
+        self._rebuild_dirichlet()
         margin = solid.compaction_margin(F)
         points, _ = basix.make_quadrature(cell, d.quadrature_degree)
         self._margin = None if margin is None else fem.Expression(margin, points)
@@ -258,9 +215,13 @@ class BiphasicProblem:
         loads = [c for c in self.boundary_conditions if isinstance(c, LOADS)]
         self.boundary_conditions = tuple(loads) + conditions
         self._prescribed = self._prescribed_values(conditions)
-        drainage = [d.bc for d in self.contact_drainage if d.condition in conditions]
-        self.dirichlet[:] = [p.bc for p in self._prescribed] + drainage  # the list the solver holds
+        self._rebuild_dirichlet()
         self.set_time(float(self.t.value), float(self.dt.value))
+
+    def _rebuild_dirichlet(self) -> None:
+        """The Dirichlet conditions of the conditions in force, into the list the solver holds."""
+        drainage = [d.bc for d in self.contact_drainage if d.condition in self.boundary_conditions]
+        self.dirichlet[:] = [p.bc for p in self._prescribed] + drainage
 
     def measure_displacements_from_current_state(self) -> None:
         """From now on a prescribed displacement value(t) is added to the current displacement of
@@ -298,6 +259,7 @@ class BiphasicProblem:
         for _ in range(max((d.condition.max_updates for d in self.contact_drainage), default=0)):
             if not result.converged or not any([d.update() for d in self.contact_drainage]):
                 break
+            self._rebuild_dirichlet()
             result = _joined(result, self.newton.solve())
         return result
 
@@ -309,28 +271,54 @@ class BiphasicProblem:
 
     def commit(self) -> None:
         """Accept the step: the converged state becomes the previous one."""
-        self.solid.commit_step(self.F)
+        self.solid.commit_step(self.deformation_gradient)
         self.w_n.x.array[:] = self.w.x.array
         for contact in self.contacts:
             contact.commit()
 
-    def check_state(self) -> CompactionLimitError | None:
+    def state_error(self) -> CompactionLimitError | None:
         """The reason the current iterate is physically inadmissible (as an error), or None."""
         if self._margin is None:
             return None
         msh = self.domain.mesh
         cells = np.arange(msh.topology.index_map(3).size_local, dtype=np.int32)
-        local = self._margin.eval(msh, cells).min() if cells.size else np.inf
-        worst = msh.comm.allreduce(float(local), op=MPI.MIN)
+        worst = global_min(msh.comm, self._margin.eval(msh, cells))
         if not worst > 0:  # also catches NaN
             return CompactionLimitError(
                 f"the solid is compressed to its own volume somewhere: min(J - n_s0) = {worst:.3g} <= 0"
             )
         return None
 
-    def check_step(self):
+    def step_error(self):
         """After convergence: the material's reason to repeat the step with a smaller dt, or None."""
-        return self.solid.check_step(self.F)
+        return self.solid.step_error(self.deformation_gradient)
+
+    # -- restart ----------------------------------------------------------------------------
+    def state(self) -> dict[str, np.ndarray]:
+        """This rank's arrays of everything a converged step leaves behind: the state and its
+        previous value, the solid's internal variables, contact multipliers and the drained sets
+        of drainage that follows the contact (for restart files; local numbering)."""
+        functions = [self.w, self.w_n, *self.solid.internal_state(),
+                     *(f for contact in self.contacts for f in contact.internal_state())]
+        arrays = {f"f{i}": f.x.array.copy() for i, f in enumerate(functions)}
+        arrays.update({f"drained{i}": d.drained.copy() for i, d in enumerate(self.contact_drainage)})
+        return arrays
+
+    def load_state(self, arrays: dict) -> None:
+        """Put back what state() returned (same mesh, partition and model; sizes checked by the
+        caller with state_fits)."""
+        functions = [self.w, self.w_n, *self.solid.internal_state(),
+                     *(f for contact in self.contacts for f in contact.internal_state())]
+        for i, f in enumerate(functions):
+            f.x.array[:] = arrays[f"f{i}"]
+        for i, drainage in enumerate(self.contact_drainage):
+            drainage.select(arrays[f"drained{i}"])
+        self._rebuild_dirichlet()
+
+    def state_fits(self, arrays) -> bool:
+        """Do arrays (e.g. from a restart file) have this rank's names and sizes of state()?"""
+        own = self.state()
+        return set(own) <= set(arrays) and all(arrays[k].shape == v.shape for k, v in own.items())
 
     # -- results ----------------------------------------------------------------------------
     def boundary_force(self, boundary: str | int, component: int) -> float:
@@ -347,8 +335,7 @@ class BiphasicProblem:
             indicator.x.array[dofs] = 1.0
             indicator.x.scatter_forward()
             self._force_forms[key] = fem.form(ufl.replace(self.residual, {self._test: indicator}))
-        msh = self.domain.mesh
-        return msh.comm.allreduce(fem.assemble_scalar(self._force_forms[key]), op=MPI.SUM)
+        return assemble_global_scalar(self._force_forms[key])
 
     @property
     def displacement(self):

@@ -22,6 +22,9 @@ DEFAULT_PETSC_OPTIONS = {
     "snes_rtol": 1.0e-10,
     "snes_atol": 1.0e-11,
     "snes_stol": 0.0,  # converge on the residual only: a small Newton step is not convergence
+    # at least one Newton iteration per solve: under a load small against snes_atol (1e-4 strain)
+    # the first residual can already pass the absolute test, and the step would keep the old state
+    "snes_force_iteration": True,
     "snes_max_it": 25,
     "ksp_type": "preonly",
     "pc_type": "lu",
@@ -31,11 +34,10 @@ DEFAULT_PETSC_OPTIONS = {
     "mat_mumps_icntl_14": 100,
 }
 
-# The residual and Jacobian kernels of the full model are long; -O3 with the host's vector
-# instructions instead of dolfinx's -O2 (dolfinx-notes: ~20 % faster assembly on a prototype;
-# ~6 % on the indentation Jacobian here). Kernels are cached per host. A process that finds a
-# kernel being compiled by another waits for it, by default only 10 s: the indentation Jacobian
-# takes minutes, so a second run started meanwhile failed with a TimeoutError. Wait an hour.
+# The full model's kernels are long: compile them with -O3 and the host's vector instructions
+# (faster assembly; benchmarks/measured/README.md), cached per host. A process that finds a kernel
+# being compiled by another waits for it up to an hour (dolfinx's 10 s is shorter than the
+# indentation Jacobian's compilation).
 DEFAULT_JIT_OPTIONS = {"cffi_extra_compile_args": ["-O3", "-march=native"], "timeout": 3600}
 
 
@@ -51,6 +53,15 @@ def reused_factorisation_options(lag: int) -> dict:
         return {}
     return {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10,
             "snes_lag_preconditioner": lag}
+
+
+_SNES_REASONS = {value: name for name, value in vars(PETSc.SNES.ConvergedReason).items()
+                 if isinstance(value, int) and not name.startswith("_")}
+
+
+def snes_reason_name(reason: int) -> str:
+    """PETSc's name of a SNES converged reason, e.g. -6 -> "DIVERGED_LINE_SEARCH"."""
+    return f"{_SNES_REASONS.get(reason, 'UNKNOWN')} ({reason})"
 
 
 @dataclass(frozen=True)
@@ -132,7 +143,7 @@ class NewtonSolver:
                  step_limiter: FractionToBoundary | None = None):
         self.prefix = prefix
         options = merged_options(prefix, petsc_options)
-        self.problem = NonlinearProblem(
+        self._nonlinear = NonlinearProblem(
             residual,
             w,
             bcs=bcs,
@@ -150,13 +161,18 @@ class NewtonSolver:
         # ...), only at the first factorisation: those go back into the database for the first
         # solve (see solve()).
         self._factor_options = {k: v for k, v in options.items() if k.startswith("mat_")}
-        self.snes = self.problem.solver
+        self.snes = self._nonlinear.solver
         self.snes.setConvergenceHistory(reset=True)
-        self.snes.setFunction(self._assemble_residual, self.problem.b)
+        self.snes.setFunction(self._assemble_residual, self._nonlinear.b)
         self.step_limiter = step_limiter
         if step_limiter is not None:
             self.snes.setLineSearchPreCheck(step_limiter)
         self._w, self._bcs = w, bcs  # the caller may swap conditions in this list between solves
+
+    @property
+    def jacobian(self):
+        """The compiled Jacobian form (for benchmarks that assemble it on their own)."""
+        return self._nonlinear.J
 
     def _satisfies_dirichlet(self) -> bool:
         """Does the current iterate (in w) carry the Dirichlet values, to roundoff (on every rank)?"""
@@ -179,11 +195,11 @@ class NewtonSolver:
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         assign(x, self._w)
         if not self._satisfies_dirichlet():
-            assemble_residual(snes, x, b, self._w, self.problem.F, self.problem.J, self._bcs)
+            assemble_residual(snes, x, b, self._w, self._nonlinear.F, self._nonlinear.J, self._bcs)
             return
         with b.localForm() as local:
             local.set(0.0)
-        assemble_vector(b, self.problem.F)
+        assemble_vector(b, self._nonlinear.F)
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
         set_bc(b, self._bcs, x0=x, alpha=-1.0)
         b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
@@ -201,7 +217,7 @@ class NewtonSolver:
         for key, value in self._factor_options.items():
             db[f"{self.prefix}{key}"] = value
         try:
-            self.problem.solve()
+            self._nonlinear.solve()
         finally:
             for key in self._factor_options:
                 db.delValue(f"{self.prefix}{key}")

@@ -5,6 +5,7 @@ state) the last converged state is restored and the step retried with a smaller 
 are hit exactly.
 """
 
+import logging
 import time as _time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -12,6 +13,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from cartilage_fem.errors import CompactionLimitError, ConvergenceError, InputError
+from cartilage_fem.solver import snes_reason_name
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -63,12 +67,24 @@ def run(
     output_times: Sequence[float] = (),
     on_step: Callable[[StepInfo], None] | None = None,
     t_start: float = 0.0,
-    log: Callable[[str], None] | None = None,
 ) -> list[StepInfo]:
-    """Advance problem from t_start to t_end; on_step is called after every accepted step.
+    """Advance a problem in time with adaptive backward-Euler steps.
 
-    Raises ConvergenceError if a step fails at dt_min, after restoring the last converged state
-    (CompactionLimitError when the load asks for J <= n_s0, which no finite stress reaches).
+    Args:
+        problem: a BiphasicProblem (or anything with set_time, solve, state_error, step_error,
+            restore and commit).
+        t_end: end time (s).
+        stepping: the step-size control.
+        output_times: times (s) that are hit exactly; StepInfo.is_output_time marks them.
+        on_step: called with the StepInfo of every accepted step.
+        t_start: start time (s), e.g. of a resumed run.
+
+    Returns:
+        The StepInfo of every accepted step.
+
+    Raises:
+        ConvergenceError: a step failed even at dt_min (after restoring the last converged state);
+            CompactionLimitError when the load asks for J <= n_s0, which no finite stress reaches.
     """
     if not t_end > t_start:
         raise InputError(f"end time ({t_end}) must exceed start time ({t_start})")
@@ -86,21 +102,20 @@ def run(
             problem.set_time(t + dt_step, dt_step)
             result = problem.solve()
             # A failed iterate that left the admissible range explains the failure best.
-            failure = problem.check_state()
+            failure = problem.state_error()
             if failure is None and not result.converged and result.limited:
                 failure = CompactionLimitError(
-                    f"Newton did not converge (SNES reason {result.reason}) with its last step shortened "
-                    "to keep J - n_s0 > 0: the load may ask for a compaction no finite stress reaches")
+                    f"Newton did not converge ({snes_reason_name(result.reason)}) with its last step "
+                    "shortened to keep J - n_s0 > 0: the load may ask for a compaction no finite stress reaches")
             elif failure is None and not result.converged:
-                failure = ConvergenceError(f"Newton did not converge (SNES reason {result.reason})")
+                failure = ConvergenceError(f"Newton did not converge ({snes_reason_name(result.reason)})")
             if failure is None:
-                failure = problem.check_step()  # e.g. too much damage in one step
+                failure = problem.step_error()  # e.g. too much damage in one step
             if failure is None:
                 break
             problem.restore()
-            if log:
-                log(f"  step to t = {t + dt_step:.6g} s failed: {failure}; retrying with dt = "
-                    f"{dt_step * stepping.cutback:.3g} s")
+            logger.info("  step to t = %.6g s failed: %s; retrying with dt = %.3g s",
+                        t + dt_step, failure, dt_step * stepping.cutback)
             cutbacks += 1
             dt_step *= stepping.cutback
             hits = False
@@ -123,6 +138,5 @@ def run(
         history.append(info)
         if on_step:
             on_step(info)
-        if log:
-            log(f"step {step:4d}  t = {t:.6g} s  dt = {dt_step:.3g} s  Newton {result.iterations}")
+        logger.debug("step %4d  t = %.6g s  dt = %.3g s  Newton %d", step, t, dt_step, result.iterations)
     return history

@@ -3,22 +3,17 @@
 import numbers
 
 import numpy as np
-from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
+from cartilage_fem.parallel import function_range
 
 
 def value_range(value):
     """(min, max) of a number or of a dolfinx Function's values on all ranks; None for other UFL."""
     if isinstance(value, numbers.Real):
         return float(value), float(value)
-    x = getattr(value, "x", None)  # dolfinx.fem.Function
-    if x is not None:
-        comm = value.function_space.mesh.comm
-        owned = x.array[: x.index_map.size_local * x.block_size]
-        lo = comm.allreduce(owned.min() if owned.size else np.inf, op=MPI.MIN)
-        hi = comm.allreduce(owned.max() if owned.size else -np.inf, op=MPI.MAX)
-        return float(lo), float(hi)
+    if getattr(value, "x", None) is not None:  # dolfinx.fem.Function
+        return function_range(value)
     c = getattr(value, "value", None)  # dolfinx.fem.Constant
     if c is not None:
         arr = np.asarray(c)

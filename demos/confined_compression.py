@@ -23,6 +23,7 @@ open in ParaView), `history.csv` (per step), `summary.json`.
 
 import argparse
 import json
+import logging
 import time
 from pathlib import Path
 
@@ -32,8 +33,9 @@ import ufl
 from mpi4py import MPI
 
 from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
-from cartilage_fem.io import ScalarHistory, XDMFSeries, rank0_logger
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
+from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.log import configure_logging
 from cartilage_fem.materials import NeoHookeanMatrix, StrainDependentPermeability
 from cartilage_fem.materials.neo_hookean import compressible_neo_hookean_stress
 from cartilage_fem.problem import BiphasicProblem
@@ -68,7 +70,8 @@ def equilibrium_stress(stretch: float) -> float:
 def main(argv=None):
     args = parse_args(argv)
     comm = MPI.COMM_WORLD
-    log = rank0_logger(comm)
+    configure_logging()
+    log = logging.getLogger("cartilage_fem.demos").info
     width, (n_xy, n_z) = 0.5, args.cells
     domain = confined_column(comm, height=1.0, width=width, cells_z=n_z, cells_xy=n_xy,
                              cell_type=args.cell_type)
@@ -102,7 +105,7 @@ def main(argv=None):
     log(f"confined compression: {args.strain:.0%} in {args.ramp:g} s, hold {args.hold:g} s, "
         f"{domain.mesh.topology.index_map(3).size_global} {args.cell_type} cells on {comm.size} rank(s)")
     start = time.perf_counter()
-    steps = run(problem, t_end, stepping, output_times=output_times, on_step=record, log=log)
+    steps = run(problem, t_end, stepping, output_times=output_times, on_step=record)
     xdmf.close()
     history.close()
 
@@ -115,8 +118,7 @@ def main(argv=None):
         "final_stress_MPa": float(stresses[-1]),
         "drained_equilibrium_stress_MPa (Eq. 2)": equilibrium_stress(1.0 - args.strain),
     }
-    if comm.rank == 0:
-        (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(args.out / "summary.json", summary, comm)
     log(json.dumps(summary, indent=2))
     return summary
 

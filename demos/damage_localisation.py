@@ -24,6 +24,7 @@ Run: `python demos/damage_localisation.py [--cells 10 20 40 --length 0.05]`.
 import argparse
 import dataclasses
 import json
+import logging
 from pathlib import Path
 
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
@@ -33,13 +34,14 @@ from dolfinx import fem
 from mpi4py import MPI
 
 from cartilage_fem import boundary_conditions as bc
-from cartilage_fem.composition import Composition
-from cartilage_fem.damage import Damage, DamageParameters
-from cartilage_fem.fibres import FibreNetwork
+from cartilage_fem.materials.composition import Composition
+from cartilage_fem.materials.damage import Damage, DamageParameters
+from cartilage_fem.materials.fibres import FibreNetwork
 from cartilage_fem.geometry import create_box
-from cartilage_fem.io import ScalarHistory, XDMFSeries, rank0_logger
+from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.log import configure_logging
 from cartilage_fem.materials.frpves import FRPVESMaterial
-from cartilage_fem.parameters import TABLE_1
+from cartilage_fem.materials.parameters import TABLE_1
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -82,7 +84,7 @@ def zone_width(damage: Damage) -> float:
     return damaged_length(damage, low + 0.5 * (high - low))
 
 
-def pull(comm, cells, nonlocal_length, out: Path | None = None, log=None):
+def pull(comm, cells, nonlocal_length, out: Path | None = None):
     """Pull the bar to ELONGATION; the force at 15 equally spaced elongations, and the damage."""
     problem, material = weakened_bar(comm, cells, nonlocal_length)
     t_end = ELONGATION / RATE
@@ -100,7 +102,7 @@ def pull(comm, cells, nonlocal_length, out: Path | None = None, log=None):
                 history.append(elongation_mm=RATE * info.t, force_N=forces[-1], **material.damage.summary())
 
     run(problem, t_end, TimeStepping(dt_initial=1.0, dt_max=1.0, dt_min=1e-5),
-        output_times=np.linspace(0.0, t_end, 16)[1:], on_step=record, log=log)
+        output_times=np.linspace(0.0, t_end, 16)[1:], on_step=record)
     if out:
         xdmf.close()
         history.close()
@@ -114,7 +116,8 @@ def main(argv=None):
     parser.add_argument("--out", type=Path, default=Path("results/damage_localisation"))
     args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
-    log = rank0_logger(comm)
+    configure_logging()
+    log = logging.getLogger("cartilage_fem.demos").info
     summary = []
     for label, length in (("local", None), ("nonlocal", args.length)):
         for cells in args.cells:
@@ -124,8 +127,7 @@ def main(argv=None):
                             "zone_width_mm": zone_width(damage), "length_with_Dc_over_0.6_mm": damaged_length(damage, 0.6),
                             "peak_force_N": float(forces.max()), "final_force_N": float(forces[-1]),
                             **damage.summary()})
-    if comm.rank == 0:
-        (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(args.out / "summary.json", summary, comm)
     log(json.dumps(summary, indent=2))
     return summary
 

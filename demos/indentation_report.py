@@ -6,7 +6,7 @@ summary.json, solution.xdmf/.h5) and reduces them to the quantities the paper re
 paper's values: the largest collagen damage and the damaged matrix volume under the indenter at
 30 % compression, the compression at which collagen and matrix damage first appear and the depth
 of the collagen damage then, the depth of the largest collagen damage on the axis at 30 %, force,
-contact radius and the cost of the run (definitions: `cartilage_fem.study_report.comparison_table`).
+contact radius and the cost of the run (definitions: `cartilage_fem.studies.indentation_report.comparison_table`).
 A rate whose run stopped early (or is still going) is reported with what it has, marked incomplete.
 
 Output (into `<out>`): `table.md`, `table.csv`, and, with `--figures` (the default, pyvista off
@@ -22,7 +22,7 @@ import argparse
 from pathlib import Path
 
 # (importing cartilage_fem first loads the wheel's libraries, before pyvista/h5py)
-from cartilage_fem.study_report import find_rate_dirs, markdown_table, write_report
+from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
 
 
 def main(argv=None):

@@ -34,32 +34,38 @@ from pathlib import Path
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
 from mpi4py import MPI
 
-from cartilage_fem.damage import DamageParameters
-from cartilage_fem.indentation import PAPER_RATES, IndentationStudy, run_study
-from cartilage_fem.io import rank0_logger
-from cartilage_fem.parameters import TABLE_1, parse_overrides
+from cartilage_fem.errors import InputError
+from cartilage_fem.io import write_json
+from cartilage_fem.log import configure_logging
+from cartilage_fem.materials.damage import DamageParameters
+from cartilage_fem.materials.parameters import TABLE_1, parse_overrides
+from cartilage_fem.studies.indentation import PAPER_RATES, IndentationStudy, run_study
+
+STUDY, DAMAGE = IndentationStudy(), DamageParameters()  # the defaults the options show
 
 
-def main(argv=None):
+def parse_arguments(argv=None):
     parser = argparse.ArgumentParser(description="cartilage plug indentation at several rates")
     parser.add_argument("--rates", type=float, nargs="+", default=list(PAPER_RATES), help="mm/min")
-    parser.add_argument("--depth", type=float, default=0.3, help="indentation depth, mm")
-    parser.add_argument("--level", default="coarse", help="mesh: coarse, 5k, 10k or 20k")
-    parser.add_argument("--cell-type", default="tetrahedron", choices=["tetrahedron", "hexahedron"])
+    parser.add_argument("--depth", type=float, default=STUDY.indentation_depth, help="indentation depth, mm")
+    parser.add_argument("--level", default=STUDY.level, help="mesh: coarse, 5k, 10k or 20k")
+    parser.add_argument("--cell-type", default=STUDY.cell_type, choices=["tetrahedron", "hexahedron"])
     parser.add_argument("--local", action="store_true", help="local damage (no averaging)")
-    parser.add_argument("--length", type=float, default=0.025, help="non-local length l, mm")
-    parser.add_argument("--max-damage-increment", type=float, default=DamageParameters.max_increment,
+    parser.add_argument("--length", type=float, default=DAMAGE.length, help="non-local length l, mm")
+    parser.add_argument("--max-damage-increment", type=float, default=DAMAGE.max_increment,
                         help="largest damage increment at any point in one step (else the step is cut)")
-    parser.add_argument("--max-degradation", type=float, default=DamageParameters.max_degradation,
+    parser.add_argument("--max-degradation", type=float, default=DAMAGE.max_degradation,
                         help="largest damage the stress sees: a fully damaged point keeps 1 - this of its "
-                             "stiffness (1, the default: Eq. 13 exactly; see cartilage_fem.damage)")
-    parser.add_argument("--penalty", type=float, default=IndentationStudy.penalty,
+                             "stiffness (1, the default: Eq. 13 exactly; see cartilage_fem.materials.damage)")
+    parser.add_argument("--penalty", type=float, default=STUDY.penalty,
                         help="contact penalty eps_N, MPa/mm (penetration = contact pressure / eps_N)")
-    parser.add_argument("--augmentations", type=int, default=0,
+    parser.add_argument("--augmentations", type=int, default=STUDY.augmentations,
                         help="augmented-Lagrangian contact updates per step (0: pure penalty)")
-    parser.add_argument("--penetration-tolerance", type=float, default=1e-3, help="mm, with --augmentations")
-    parser.add_argument("--steps", type=int, default=30, help="time steps per ramp (at most)")
-    parser.add_argument("--factorisation-lag", type=int, default=1,
+    parser.add_argument("--penetration-tolerance", type=float, default=STUDY.penetration_tolerance,
+                        help="mm, with --augmentations")
+    parser.add_argument("--min-steps", type=int, default=STUDY.min_steps,
+                        help="time steps per ramp at least (more where damage needs smaller ones)")
+    parser.add_argument("--factorisation-lag", type=int, default=STUDY.factorisation_lag,
                         help="Newton iterations per LU factorisation; in between GMRES preconditioned by "
                              "the last one (for meshes where the LU dominates, e.g. the 10k plug)")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
@@ -68,26 +74,35 @@ def main(argv=None):
     parser.add_argument("--resume", action="store_true",
                         help="skip rates already finished in --out and continue a stopped one from its "
                              "checkpoint (same mesh and number of ranks)")
-    args = parser.parse_args(argv)
+    parser.add_argument("--log-level", default="INFO", help="DEBUG shows every time step")
+    return parser, parser.parse_args(argv)
+
+
+def studies_from(args) -> list[IndentationStudy]:
+    """One study per rate, every setting checked before any work (InputError)."""
+    parameters = TABLE_1.with_overrides(parse_overrides(args.param))
+    damage = dataclasses.replace(DAMAGE, length=None if args.local else args.length,
+                                 max_increment=args.max_damage_increment, max_degradation=args.max_degradation)
+    base = dataclasses.replace(
+        STUDY, indentation_depth=args.depth, level=args.level, cell_type=args.cell_type, min_steps=args.min_steps,
+        penalty=args.penalty, augmentations=args.augmentations, penetration_tolerance=args.penetration_tolerance,
+        factorisation_lag=args.factorisation_lag, parameters=parameters, damage=damage)
+    return [dataclasses.replace(base, rate=rate) for rate in args.rates]
+
+
+def main(argv=None):
+    parser, args = parse_arguments(argv)
     try:
-        parameters = TABLE_1.with_overrides(parse_overrides(args.param))
-    except ValueError as error:
-        parser.error(str(error))
+        studies = studies_from(args)
+    except InputError as error:
+        parser.error(str(error))  # one line and exit status 2, before any work
+    configure_logging(args.log_level)
     comm = MPI.COMM_WORLD
-    log = rank0_logger(comm)
-    damage = DamageParameters(length=None if args.local else args.length, max_increment=args.max_damage_increment,
-                              max_degradation=args.max_degradation)
-    base = IndentationStudy(depth=args.depth, level=args.level, cell_type=args.cell_type, steps=args.steps,
-                            penalty=args.penalty, augmentations=args.augmentations,
-                            penetration_tolerance=args.penetration_tolerance,
-                            factorisation_lag=args.factorisation_lag, parameters=parameters,
-                            damage=damage)
-    studies = [dataclasses.replace(base, rate=rate) for rate in args.rates]  # all checked before any work
-    summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, log=log, resume=args.resume)
+    summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, resume=args.resume)
                  for study in studies]
+    write_json(args.out / "summary.json", summaries, comm)
     if comm.rank == 0:
-        (args.out / "summary.json").write_text(json.dumps(summaries, indent=2, default=float))
-    log(json.dumps(summaries, indent=2, default=float))
+        print(json.dumps(summaries, indent=2, default=float))
     return summaries
 
 

@@ -32,6 +32,7 @@ Run: `python demos/unconfined_compression_rates.py` (add `mpiexec -n N` in front
 
 import argparse
 import json
+import logging
 import time
 from pathlib import Path
 
@@ -39,16 +40,17 @@ import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries
 from mpi4py import MPI
 
 from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.composition import Composition, depth_from_coordinate
-from cartilage_fem.fibres import FibreNetwork
-from cartilage_fem.io import ScalarHistory, XDMFSeries, rank0_logger
+from cartilage_fem.materials.composition import Composition, depth_from_coordinate
+from cartilage_fem.materials.fibres import FibreNetwork
+from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.log import configure_logging
 from cartilage_fem.materials.frpves import FRPVESMaterial
-from cartilage_fem.meshing import quarter_cylinder
-from cartilage_fem.parameters import TABLE_1, parse_overrides
+from cartilage_fem.geometry.quarter_cylinder import quarter_cylinder
+from cartilage_fem.materials.parameters import TABLE_1, parse_overrides
 from cartilage_fem.problem import BiphasicProblem, Discretisation
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
-from cartilage_fem.unconfined_compression import free_swelling, unconfined_compression
+from cartilage_fem.studies.unconfined_compression import free_swelling, unconfined_compression
 
 
 def parse_args(argv=None):
@@ -83,7 +85,7 @@ def compress(args, rate, log):
     problem = BiphasicProblem(domain, material, material.permeability(),
                               unconfined_compression(ramp(-args.strain * args.height, ramp_time)))
     log(f"rate {rate:g}/s: {domain.mesh.topology.index_map(3).size_global} cells; free swelling")
-    swelling = swell_to_equilibrium(problem, material, free_swelling(), tolerance=1e-6)
+    swelling = swell_to_equilibrium(problem, free_swelling(), tolerance=1e-6)
     log(f"  swollen: J in [{swelling.volume_ratio_range[0]:.4f}, {swelling.volume_ratio_range[1]:.4f}]")
 
     out = args.out / f"rate_{rate:g}"
@@ -104,7 +106,7 @@ def compress(args, rate, log):
     outputs = [ramp_time * k / 5 for k in range(1, 6)] + ([t_end] if args.hold else [])
     start = time.perf_counter()
     steps = run(problem, t_end, TimeStepping(dt_initial=dt, dt_max=lambda t: dt if t < ramp_time else 10 * dt),
-                output_times=outputs, on_step=record, log=log)
+                output_times=outputs, on_step=record)
     xdmf.close()
     history.close()
     forces = [row["force_N"] for row in history.rows]
@@ -117,13 +119,13 @@ def compress(args, rate, log):
 
 def main(argv=None):
     args = parse_args(argv)
-    log = rank0_logger(MPI.COMM_WORLD)
+    configure_logging()
+    log = logging.getLogger("cartilage_fem.demos").info
     results = [compress(args, rate, log) for rate in sorted(args.rates)]
     slow, fast = results[0], results[-1]
     summary = {"runs": results, "fast_over_slow_peak_force": fast["peak_force_N (quarter plug)"]
                / slow["peak_force_N (quarter plug)"]}
-    if MPI.COMM_WORLD.rank == 0:
-        (args.out / "summary.json").write_text(json.dumps(summary, indent=2))
+    write_json(args.out / "summary.json", summary, MPI.COMM_WORLD)
     log(json.dumps(summary, indent=2))
     return summary
 

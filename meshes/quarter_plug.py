@@ -1,7 +1,7 @@
 """Write the quarter-plug mesh of the indentation study to .msh files and print their statistics.
 
 A quarter (x, y >= 0) of a cartilage plug, radius 2.75 mm, thickness 1 mm, refined under the
-spherical indenter (cartilage_fem.plug_mesh). Each file is read back with
+spherical indenter (cartilage_fem.geometry.plug). Each file is read back with
 cartilage_fem.geometry.read_gmsh (which checks its cells and tags) and its cell count and element
 sizes under the indenter are printed.
 
@@ -23,9 +23,10 @@ from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import read_gmsh
-from cartilage_fem.plug_mesh import (CELL_TYPES, LEVELS, PLUG_RADIUS, PLUG_THICKNESS, REFINE_DEPTH,
-                                     REFINE_RADIUS, SIZE_GRADIENT, plug_statistics,
-                                     write_quarter_plug)
+from cartilage_fem.geometry.plug import (CELL_TYPES, LEVELS, PLUG_RADIUS, PLUG_THICKNESS, REFINE_DEPTH,
+                                         REFINE_RADIUS, SIZE_GRADIENT, plug_statistics,
+                                         write_quarter_plug)
+from cartilage_fem.materials.damage import DamageParameters
 
 
 def parse_args(argv=None):
@@ -89,7 +90,7 @@ def main(argv=None):
                 print(json.dumps({"level": level, "path": str(path), "seconds": round(written, 3),
                                   **stats.as_dict()}))
             else:
-                print(f"{path} (level {level or 'custom'}, {written:.2f} s): {stats.summary()}")
+                print(f"{path} (level {level or 'custom'}, {written:.2f} s): {stats.summary(DamageParameters().length)}")
     return 0
 
 

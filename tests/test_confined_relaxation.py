@@ -1,4 +1,4 @@
-"""Confined-compression stress relaxation after a ramp (verification.md §2), small strain.
+"""Confined-compression stress relaxation after a ramp (docs/verification.md §2), small strain.
 
 Reference: Mow, Kuei, Lai & Armstrong (1980) ramp solution (reference_solutions.mow_ramp_stress),
 H_A = 1 MPa, k = 1e-3 mm^4/(N s), h = 1 mm (tau = 1000 s), ramp to eps0 at t0 = 100 s, then hold.
@@ -12,9 +12,9 @@ import pytest
 from reference_solutions import mow_ramp_stress, neo_hookean_uniaxial_strain_stress
 
 from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix, neo_hookean_lame_parameters
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.time_stepping import TimeStepping, run
 
 G, N_S0, K, EPS0, T0 = 1.0 / 3.0, 0.5, 1.0e-3, 1.0e-4, 100.0

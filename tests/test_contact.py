@@ -13,11 +13,11 @@ from reference_solutions import neo_hookean_uniaxial_strain_stress
 from scipy.optimize import brentq
 
 from cartilage_fem import boundary_conditions as bc
-from cartilage_fem.confined_compression import confinement, confined_column
 from cartilage_fem.contact import RigidSphereContact
 from cartilage_fem.errors import InputError
 from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.confined_compression import confined_column, confinement
 from cartilage_fem.time_stepping import TimeStepping, run
 
 G, N_S0, WIDTH, HEIGHT, RADIUS, PENALTY, DEPTH = 0.7722, 0.2, 0.2, 1.0, 1000.0, 50.0, 0.1

@@ -11,8 +11,8 @@ from mpi4py import MPI
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact
+from cartilage_fem.geometry.quarter_cylinder import quarter_cylinder
 from cartilage_fem.materials import NeoHookeanMatrix, StrainDependentPermeability
-from cartilage_fem.meshing import quarter_cylinder
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -32,9 +32,9 @@ def test_drained_set_follows_the_contact(comm):
 
     def check(info):
         gap = drainage.gap()
-        owned = drainage._p_dofs < problem.W.sub(1).collapse()[0].dofmap.index_map.size_local
+        owned = drainage.owned
         assert np.array_equal(drainage.drained, gap > 0.0)  # the set matches the converged state
-        p = problem.w.x.array[drainage._w_dofs]
+        p = drainage.pressure(problem.w)
         assert np.all(p[drainage.drained] == 0.0)
         sealed_counts.append(comm.allreduce(int(np.count_nonzero(~drainage.drained & owned)), op=MPI.SUM))
         pressures_under.append(comm.allreduce(float(p[~drainage.drained].max(initial=0.0)), op=MPI.MAX))

@@ -5,17 +5,17 @@ import pytest
 from dolfinx import fem
 
 from cartilage_fem import boundary_conditions as bc
-from cartilage_fem.composition import Composition, depth_from_coordinate
-from cartilage_fem.damage import (
+from cartilage_fem.errors import InputError
+from cartilage_fem.geometry import create_box
+from cartilage_fem.materials.composition import Composition, depth_from_coordinate
+from cartilage_fem.materials.damage import (
     Damage,
     DamageParameters,
-    collagen_damage_eq14,
-    damage_eq11,
-    deviatoric_strain_eq12,
+    collagen_damage,
+    damage_from_history,
+    deviatoric_strain,
 )
-from cartilage_fem.errors import InputError
-from cartilage_fem.fibres import FibreNetwork, fibre_densities
-from cartilage_fem.geometry import create_box
+from cartilage_fem.materials.fibres import FibreNetwork, fibre_densities
 from cartilage_fem.materials.fibril import elastic_branch_stress, fibril_cauchy_stress, fibril_stress
 from cartilage_fem.materials.frpves import FRPVESMaterial
 from cartilage_fem.materials.neo_hookean import compressible_neo_hookean_stress
@@ -24,32 +24,32 @@ from cartilage_fem.problem import BiphasicProblem
 
 def test_eq11_damage_law():
     # fibres: k0 = 0.06, kc = 0.22 -> D(0.14) = (0.22/0.14)(0.08/0.16) (the issue's example)
-    assert damage_eq11(0.14, 0.06, 0.22) == pytest.approx((0.22 / 0.14) * (0.08 / 0.16), rel=1e-15)
-    values = damage_eq11([0.0, 0.06, 0.10, 0.22, 0.5], 0.06, 0.22)
+    assert damage_from_history(0.14, 0.06, 0.22) == pytest.approx((0.22 / 0.14) * (0.08 / 0.16), rel=1e-15)
+    values = damage_from_history([0.0, 0.06, 0.10, 0.22, 0.5], 0.06, 0.22)
     assert values == pytest.approx([0.0, 0.0, (0.22 / 0.10) * (0.04 / 0.16), 1.0, 1.0], rel=1e-15)
     # continuous at kc, monotonic in between
-    assert damage_eq11(0.22 - 1e-12, 0.06, 0.22) == pytest.approx(1.0, abs=1e-10)
+    assert damage_from_history(0.22 - 1e-12, 0.06, 0.22) == pytest.approx(1.0, abs=1e-10)
     kappa = np.linspace(0.06, 0.22, 50)
-    assert np.all(np.diff(damage_eq11(kappa, 0.06, 0.22)) > 0)
+    assert np.all(np.diff(damage_from_history(kappa, 0.06, 0.22)) > 0)
 
 
 def test_eq12_deviatoric_strain():
     # isotropic strain has none; pure shear-like (e, -e, 0): (1/3) sqrt(4e^2 + e^2 + e^2) = sqrt(6) e / 3
-    assert deviatoric_strain_eq12([0.1, 0.1, 0.1]) == pytest.approx(0.0, abs=1e-16)
-    assert deviatoric_strain_eq12([0.2, -0.2, 0.0]) == pytest.approx(np.sqrt(6) * 0.2 / 3, rel=1e-15)
+    assert deviatoric_strain([0.1, 0.1, 0.1]) == pytest.approx(0.0, abs=1e-16)
+    assert deviatoric_strain([0.2, -0.2, 0.0]) == pytest.approx(np.sqrt(6) * 0.2 / 3, rel=1e-15)
     # uniaxial (e, 0, 0): (1/3) sqrt(2) e
-    assert deviatoric_strain_eq12([[0.3, 0.0, 0.0]]) == pytest.approx([np.sqrt(2) * 0.1], rel=1e-15)
+    assert deviatoric_strain([[0.3, 0.0, 0.0]]) == pytest.approx([np.sqrt(2) * 0.1], rel=1e-15)
 
 
 def test_eq14_collagen_damage_weighting():
     C = 3.0
     D = np.zeros(9)
     D[0] = 1.0  # one primary fibre broken: C / (2C + 7)
-    assert collagen_damage_eq14(D, C) == pytest.approx(3 / 13)
+    assert collagen_damage(D, C) == pytest.approx(3 / 13)
     D = np.zeros(9)
     D[4] = 1.0  # one secondary fibre broken: 1 / (2C + 7)
-    assert collagen_damage_eq14(D, C) == pytest.approx(1 / 13)
-    assert collagen_damage_eq14(np.ones(9), C) == pytest.approx(1.0)
+    assert collagen_damage(D, C) == pytest.approx(1 / 13)
+    assert collagen_damage(np.ones(9), C) == pytest.approx(1.0)
 
 
 def test_bad_damage_parameters():
@@ -80,10 +80,10 @@ def one_cell_stresses(comm, damage_parameters):
     points = damaged.damage.Q.element.interpolation_points
 
     def stress(material, D, law=None):
-        damaged.damage.damage.x.array.reshape(-1, 10)[:] = D
+        damaged.damage.D.x.array.reshape(-1, 10)[:] = D
         problem = problems[material]
         problem.w.sub(0).interpolate(lambda x: (F - np.eye(3)) @ x)
-        expr = fem.Expression((law or material.cauchy_stress)(problem.F), points)
+        expr = fem.Expression((law or material.cauchy_stress)(problem.deformation_gradient), points)
         return expr.eval(domain.mesh, np.array([0], dtype=np.int32))[0, 0].reshape(3, 3)
 
     return damaged, intact, n_s0, rho, stress
@@ -154,12 +154,12 @@ def test_homogeneous_stretch_damages_fibres_by_eq11(comm):
     # the forms' rule (degree 4) and on the lower rule (degree 2) alike, averaged or not (a
     # uniform field averages to itself); the stresses, hence the forces, then agree too, which
     # checks the transfer of the degree-2 damage to the forms' points.
-    expected = damage_eq11(np.log(1.12), 0.06, 0.22)
+    expected = damage_from_history(np.log(1.12), 0.06, 0.22)
     assert expected > 0.3
     forces = []
     for degree in (None, 2):
         damage, force = stretched_bar(comm, degree)
-        D = damage.damage.x.array.reshape(-1, 10)
+        D = damage.D.x.array.reshape(-1, 10)
         for i in (0, 1, 2):  # both primary fibres and the secondary e_x
             assert D[:, i] == pytest.approx(np.full(D.shape[0], expected), rel=1e-6)
         assert damage.summary()["collagen_damaged_volume_fraction"] == pytest.approx(1.0)

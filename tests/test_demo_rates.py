@@ -3,7 +3,7 @@
 Checked against independent numbers: the swollen tissue's osmotic pressure (cell averages) lies
 within Eq. 7 evaluated by hand at the Eq. 9 fixed charge densities of the surface and the bone
 (the back-computed composition makes the swollen c_F equal Eq. 9); the fibre directions read
-back are unit vectors; the fast ramp needs more force than the slow one.
+back are unit vectors; the fast ramp's peak force over the slow one's against its measured value (mesh effect bounded).
 """
 
 import importlib.util
@@ -12,8 +12,9 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+import pytest
 
-from cartilage_fem.parameters import TABLE_1
+from cartilage_fem.materials.parameters import TABLE_1
 
 DEMO = Path(__file__).parents[1] / "demos" / "unconfined_compression_rates.py"
 
@@ -32,7 +33,10 @@ def test_demo_writes_swelling_fibres_and_rate_effect(comm, tmp_path):
     spec.loader.exec_module(demo)
     summary = demo.main(["--radius", "0.5", "--height", "0.5", "--element-size", "0.25", "--steps", "2",
                          "--rates", "0.001", "0.1", "--out", str(tmp_path)])
-    assert summary["fast_over_slow_peak_force"] > 1.5  # fluid pressurisation and viscous fibrils
+    # Fluid pressurisation and viscous fibrils: the 1 s ramp needs 10x the force of the 100 s one.
+    # Measured: 10.051 with this mesh (element size 0.25 mm), 10.082 with 0.2 mm; 1 % covers
+    # the mesh's effect (another gmsh version meshes the same size differently).
+    assert summary["fast_over_slow_peak_force"] == pytest.approx(10.05, rel=0.01)
 
     comm.barrier()
     xdmf = tmp_path / "rate_0.1" / "solution.xdmf"

@@ -2,7 +2,7 @@
 
 References: Eq. 7 evaluated by hand,
   dpi = phi_int RT sqrt(c_F^2 + 4 (gamma_ext/gamma_int)^2 c_ext^2) - 2 phi_ext RT c_ext,
-for the ideal model against verification.md §4 (RT = 2.477572 MPa per mEq/ml, T = 298 K) and for the
+for the ideal model against docs/verification.md §4 (RT = 2.477572 MPa per mEq/ml, T = 298 K) and for the
 package default ("constant", phi = 0.93, T = 293 K); the "activity" model against an independent
 brentq solve of its fixed point (constants re-typed here from the docstring of
 activity_osmotic_pressure); c_F = c_F0 n_f0 / (n_f0 - 1 + J) by hand.
@@ -24,10 +24,10 @@ from cartilage_fem.materials.donnan import (
     donnan_osmotic_pressure,
     osmotic_pressure,
 )
-from cartilage_fem.parameters import TABLE_1, FRPVESParameters
+from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 
 C_EXT = 0.15  # mEq/ml (0.15 M NaCl)
-RT_298 = 2.477572  # MPa per mEq/ml (verification.md §4)
+RT_298 = 2.477572  # MPa per mEq/ml (docs/verification.md §4)
 RT_293 = 8.3145 * 293.0e-3  # = 2.4361485, the package default (T = 293 K, R = 8.3145 J/(mol K))
 
 

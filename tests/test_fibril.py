@@ -1,12 +1,12 @@
 """One collagen fibril: the nonlinear standard linear solid of Eqs. 5-6, strain driven, and Eq. 4.
 
-References (verification.md §3, re-derived and re-checked here):
+References (docs/verification.md §3, re-derived and re-checked here):
   ramp eps = r t:  P2 = E2 r (exp(S2 (r + c) t) - 1) / (r + c exp(S2 (r + c) t)),  c = E2 / eta
   step to e0:      P2 = E2 q / (1 - q),  q = (1 - exp(-S2 e0)) exp(-t / tau),  tau = eta / (E2 S2)
   P = P1 + P2,     P1 = E1 (exp(S1 eps) - 1).
 Both closed forms are checked against a scipy Radau solve (rtol 1e-12) of the ODE
-d(eps_v)/dt = E2 (exp(S2 (eps - eps_v)) - 1) / eta, and the verification.md tables against both.
-The default (exponential) update and the backward-Euler one of model.md are both driven to the
+d(eps_v)/dt = E2 (exp(S2 (eps - eps_v)) - 1) / eta, and the docs/verification.md tables against both.
+The default (exponential) update and the backward-Euler one of docs/model.md are both driven to the
 closed forms; backward Euler is also checked against brentq on its own residual; Eq. 4 by hand.
 
 The package's single-point update (the same UFL as FRPVESMaterial) is compiled once with
@@ -31,13 +31,13 @@ from cartilage_fem.materials.fibril import (
     tensile_strain,
     viscous_branch_stress,
 )
-from cartilage_fem.parameters import TABLE_1
+from cartilage_fem.materials.parameters import TABLE_1
 
 E1, S1, E2, S2, ETA = TABLE_1.E1, TABLE_1.S1, TABLE_1.E2, TABLE_1.S2, TABLE_1.eta
 TAU = ETA / (E2 * S2)  # 172.098 s
 RATES = [0.083, 2.0]  # 1/s
 RAMP_STRAINS = [0.02, 0.04, 0.06, 0.08, 0.10]
-RAMP_TABLE = {  # verification.md §3, P in MPa
+RAMP_TABLE = {  # docs/verification.md §3, P in MPa
     0.083: [29.945260, 100.091566, 264.236232, 640.902943, 1459.993184],
     2.0: [29.984656, 100.634539, 268.625011, 669.817890, 1628.395273],
 }

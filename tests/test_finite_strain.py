@@ -12,10 +12,10 @@ from dolfinx import fem, mesh
 from reference_solutions import neo_hookean_uniaxial_strain_stress
 
 from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.errors import CompactionLimitError
 from cartilage_fem.materials import NeoHookeanMatrix, StrainDependentPermeability, compressible_neo_hookean_stress
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.time_stepping import TimeStepping, run
 
 G, N_S0, WIDTH = 0.7722, 0.2, 0.2  # Table 1 matrix modulus, n_f0 = 0.8
@@ -71,5 +71,5 @@ def test_compression_below_solid_volume_is_a_clear_error(comm):
     with pytest.raises(CompactionLimitError, match="n_s0"):
         run(problem, 2.0, TimeStepping(dt_initial=0.1, dt_min=1e-4))
     # the last converged state is kept and is admissible
-    assert problem.check_state() is None
+    assert problem.state_error() is None
     assert np.all(np.isfinite(problem.w.x.array))

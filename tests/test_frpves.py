@@ -6,17 +6,17 @@ import numpy as np
 import pytest
 
 from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.composition import Composition, depth_from_coordinate
 from cartilage_fem.errors import InputError
-from cartilage_fem.fibres import ArcadeZones, FibreNetwork
 from cartilage_fem.geometry import create_box
+from cartilage_fem.geometry.quarter_cylinder import quarter_cylinder
+from cartilage_fem.materials.composition import Composition, depth_from_coordinate
+from cartilage_fem.materials.fibres import ArcadeZones, FibreNetwork
 from cartilage_fem.materials.frpves import FRPVESMaterial
-from cartilage_fem.meshing import quarter_cylinder
-from cartilage_fem.parameters import TABLE_1
+from cartilage_fem.materials.parameters import TABLE_1
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.unconfined_compression import free_swelling, unconfined_compression
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
-from cartilage_fem.unconfined_compression import free_swelling, unconfined_compression
 
 HEIGHT, RADIUS = 0.5, 0.5
 
@@ -33,7 +33,7 @@ def peak_force(comm, ramp_time, parameters):
     domain, material, _ = swollen_plug(comm, parameters)
     problem = BiphasicProblem(domain, material, material.permeability(),
                               unconfined_compression(ramp(-0.1 * HEIGHT, ramp_time)))
-    swell_to_equilibrium(problem, material, free_swelling(), tolerance=1e-6)
+    swell_to_equilibrium(problem, free_swelling(), tolerance=1e-6)
     swollen_force = problem.boundary_force("top", 2)
     run(problem, ramp_time, TimeStepping(dt_initial=ramp_time / 10, dt_max=ramp_time / 10))
     return problem.boundary_force("top", 2) - swollen_force
@@ -59,7 +59,7 @@ def test_newton_is_quadratic_for_a_full_model_step(comm):
     domain, material, _ = swollen_plug(comm)
     problem = BiphasicProblem(domain, material, material.permeability(), unconfined_compression(ramp(-0.02 * HEIGHT, 0.1)),
                               petsc_options={"snes_linesearch_type": "basic", "snes_rtol": 1e-14, "snes_atol": 1e-13})
-    swell_to_equilibrium(problem, material, free_swelling(), tolerance=1e-6)
+    swell_to_equilibrium(problem, free_swelling(), tolerance=1e-6)
     problem.set_time(0.1, 0.1)
     result = problem.solve()
     r = result.residuals
@@ -121,7 +121,7 @@ def test_arcade_directions_follow_the_zones(slab):
 
 
 def test_parameter_overrides_from_the_command_line():
-    from cartilage_fem.parameters import parse_overrides
+    from cartilage_fem.materials.parameters import parse_overrides
 
     parameters = TABLE_1.with_overrides(parse_overrides(["E1=5.0", "viscous_fibrils=false"]))
     assert parameters.E1 == 5.0 and parameters.viscous_fibrils is False and parameters.E2 == TABLE_1.E2

@@ -1,7 +1,7 @@
 """A rigid sphere indenting a thin elastic layer bonded to a rigid base: the contact force against
 Hertz with the finite-thickness correction of Dimitriadis et al. (2002).
 
-Set-up. The quarter plug (plug_mesh.quarter_plug: radius 2.75 mm, thickness h = 1 mm), refined
+Set-up. The quarter plug (geometry.quarter_plug: radius 2.75 mm, thickness h = 1 mm), refined
 under the indenter, bonded to a rigid base (bottom: u = 0), with symmetry planes x = 0 and y = 0 and
 a free lateral face, is indented on its axis by a rigid, frictionless sphere of radius R
 (contact.RigidSphereContact, penalty eps = 1e4 MPa/mm) to depths d with chi = sqrt(R d)/h = 0.1,
@@ -74,12 +74,12 @@ from mpi4py import MPI
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.contact import RigidSphereContact
+from cartilage_fem.geometry.plug import quarter_plug
 from cartilage_fem.materials import (
     ConstantPermeability,
     NeoHookeanMatrix,
     neo_hookean_lame_parameters,
 )
-from cartilage_fem.plug_mesh import quarter_plug
 from cartilage_fem.problem import BiphasicProblem, Discretisation
 
 G, N_S0, K, H = 0.7722, 0.2, 1.0, 1.0  # MPa, -, mm^4/(N s), mm

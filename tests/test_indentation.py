@@ -1,9 +1,8 @@
 """The indentation study runs end to end, and refuses impossible set-ups before any work.
 
-The fast run indents the coarse plug by 0.03 mm only (the full 0.3 mm takes ~15-25 min on one core:
-`demos/indentation_study.py`); it checks what the run writes against independent expectations:
-the contact radius against Hertz's sqrt(R d) (within the margin a coarse mesh and a swollen,
-depth-dependent layer allow), a compressive force, and the CSV rows.
+The fast run indents the coarse plug by 0.03 mm only (the full 0.3 mm takes ~10-15 min on one core:
+`demos/indentation_study.py`) and checks what it writes; its numbers are checked against a stored
+history in test_regression.py.
 """
 
 import dataclasses
@@ -16,27 +15,27 @@ from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import create_box
-from cartilage_fem.indentation import IndentationStudy, build, run_study
-from cartilage_fem.plug_mesh import quarter_plug
+from cartilage_fem.geometry.plug import quarter_plug
 from cartilage_fem.solver import NewtonSolver
-from cartilage_fem.study_report import history_columns
+from cartilage_fem.studies.indentation import IndentationStudy, build, run_study
+from cartilage_fem.studies.indentation_report import history_columns
 
 
-def test_shallow_indentation_of_the_coarse_plug_runs_and_reports(comm, tmp_path):
-    study = IndentationStudy(rate=120.0, depth=0.03, steps=3)
+def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_path):
+    # What a run leaves behind (the numbers are checked in test_regression.py): a row per step,
+    # the fields at t = 0 and the output times, a complete summary.
+    study = IndentationStudy(rate=120.0, indentation_depth=0.03, min_steps=3)
     summary = run_study(study, tmp_path, comm)
-    assert summary["indentation_mm"] == pytest.approx(0.03)
-    assert summary["force_N"] > 0
-    hertz_radius = np.sqrt(study.indenter_radius * study.depth)  # 0.17 mm
-    # the coarse mesh (0.19 mm edges under the indenter) resolves the contact radius to ~ one edge
-    assert abs(summary["contact_radius_mm"] - hertz_radius) < 0.2
-    assert (tmp_path / "solution.xdmf").exists() and (tmp_path / "summary.json").exists()
-    rows = (tmp_path / "history.csv").read_text().strip().splitlines()
-    assert len(rows) == summary["steps"] + 1
+    assert summary["complete"] and summary["indentation_mm"] == pytest.approx(0.03)
+    assert summary["output_times_s"] == pytest.approx(study.output_times)
+    rows = history_columns(tmp_path)
+    assert rows["t_s"].size == summary["steps"]
+    assert rows["t_s"][-1] == pytest.approx(study.ramp_time)
+    assert (tmp_path / "solution.xdmf").exists() and (tmp_path / "checkpoint" / "meta.json").exists()
 
 
 @pytest.mark.parametrize("change, message", [
-    ({"depth": 1.2}, "indentation depth"),
+    ({"indentation_depth": 1.2}, "indentation depth"),
     ({"indenter_radius": 3.0}, "indenter"),
     ({"rate": 0.0}, "speed"),
     ({"rate": -5.0}, "speed"),
@@ -73,7 +72,7 @@ def test_coarse_indentation_is_independent_of_the_number_of_ranks():
     # sequence is the same (the history has as many rows): forces, contact radii and damage may
     # differ by the last Newton correction only (< 1e-6 relative, asserted).
     world = MPI.COMM_WORLD
-    study = IndentationStudy(rate=120.0, depth=0.03, steps=3)
+    study = IndentationStudy(rate=120.0, indentation_depth=0.03, min_steps=3)
     shared = Path(world.bcast(tempfile.mkdtemp() if world.rank == 0 else None))
     run_study(study, shared, world)
     alone = Path(tempfile.mkdtemp())
@@ -93,7 +92,7 @@ def test_a_reused_factorisation_gives_the_same_run(comm, tmp_path, monkeypatch):
     # sequence) are those of exact solves: results agree to the Newton tolerance (1e-7 asserted).
     # That the lag is in force shows in the linear iterations: one per Newton iteration with a
     # fresh LU, more where GMRES works with an old one.
-    small = IndentationStudy(rate=120.0, depth=0.04, steps=8)
+    small = IndentationStudy(rate=120.0, indentation_depth=0.04, min_steps=8)
     counts = {"newton": 0, "linear": 0}
     solve = NewtonSolver.solve
 

@@ -6,11 +6,17 @@ from dolfinx import mesh
 from mpi4py import MPI
 
 from cartilage_fem import boundary_conditions as bc
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import check_mesh, create_box, read_gmsh
-from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix, StrainDependentPermeability
+from cartilage_fem.materials import (
+    Composition,
+    ConstantPermeability,
+    FRPVESMaterial,
+    NeoHookeanMatrix,
+    StrainDependentPermeability,
+)
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.time_stepping import TimeStepping
 
 
@@ -97,3 +103,10 @@ def test_a_broken_mesh_file_is_refused(comm, tmp_path):
         read_gmsh(path, comm)
     with pytest.raises(InputError, match="does not exist"):
         read_gmsh(tmp_path / "missing.msh", comm)
+
+
+def test_a_composition_on_another_quadrature_rule_is_refused(comm):
+    domain = create_box(comm, (1.0, 1.0, 1.0), (1, 1, 1))
+    material = FRPVESMaterial(Composition.uniform(domain.mesh, 2, 0.8, 0.1, 0.1), None)
+    with pytest.raises(InputError, match="quadrature degree 2"):
+        BiphasicProblem(domain, material, material.permeability(), [])

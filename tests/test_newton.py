@@ -6,9 +6,9 @@ convergence order log(r_{k+1}/r_k) / log(r_k/r_{k-1}) tends to 2.
 
 import numpy as np
 
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.materials import NeoHookeanMatrix, StrainDependentPermeability
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 
 
 def test_newton_converges_quadratically_on_a_large_compression_step(comm):

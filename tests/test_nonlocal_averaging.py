@@ -1,6 +1,6 @@
 """Non-local averaging (Eq. 10) against closed forms of the continuous Gaussian average.
 
-References (verification notes §5): with the normalised weight, on a segment [0, L] the normaliser
+References (docs/verification.md §5): with the normalised weight, on a segment [0, L] the normaliser
 is V(x) = l √(π/2) [erf(x/(l√2)) + erf((L - x)/(l√2))], so V(0)/V∞ = 0.5, V(l)/V∞ = 0.841345,
 V(2l)/V∞ = 0.977250; a constant field averages to itself everywhere; a linear field ξ averages at
 x = 0 to l √(2/π) = 0.797885 l and at x = l to 1.287600 l (half-space, untruncated kernel).

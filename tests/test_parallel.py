@@ -10,10 +10,10 @@ import pytest
 from mpi4py import MPI
 
 from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.materials import NeoHookeanMatrix, StrainDependentPermeability
-from cartilage_fem.postprocessing import evaluate_at_points
+from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.time_stepping import TimeStepping, run
 
 
@@ -47,18 +47,18 @@ def test_reaction_history_is_independent_of_the_number_of_ranks():
 
 
 def full_model_history(comm):
-    from cartilage_fem.composition import Composition, depth_from_coordinate
-    from cartilage_fem.fibres import FibreNetwork
+    from cartilage_fem.geometry.quarter_cylinder import quarter_cylinder
+    from cartilage_fem.materials.composition import Composition, depth_from_coordinate
+    from cartilage_fem.materials.fibres import FibreNetwork
     from cartilage_fem.materials.frpves import FRPVESMaterial
-    from cartilage_fem.meshing import quarter_cylinder
+    from cartilage_fem.studies.unconfined_compression import free_swelling, unconfined_compression
     from cartilage_fem.swelling import swell_to_equilibrium
-    from cartilage_fem.unconfined_compression import free_swelling, unconfined_compression
 
     domain = quarter_cylinder(comm, 0.5, 0.5, 0.2)
     depth = depth_from_coordinate(domain.mesh, surface=0.5, bone=0.0)
     material = FRPVESMaterial(Composition.from_depth(depth, 4), FibreNetwork.arcade(depth))
     problem = BiphasicProblem(domain, material, material.permeability(), unconfined_compression(ramp(-0.02, 1.0)))
-    swell_to_equilibrium(problem, material, free_swelling(), tolerance=1e-10)
+    swell_to_equilibrium(problem, free_swelling(), tolerance=1e-10)
     forces = [problem.boundary_force("top", 2)]
     run(problem, 1.0, TimeStepping(dt_initial=0.2, growth=1.0),
         on_step=lambda info: forces.append(problem.boundary_force("top", 2)))

@@ -17,9 +17,15 @@ from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import check_mesh, read_gmsh
-from cartilage_fem.meshing import QUARTER_CYLINDER_FACES
-from cartilage_fem.plug_mesh import (LEVEL_TARGETS, LEVELS, plug_parameters, plug_statistics,
-                                     quarter_plug, write_quarter_plug)
+from cartilage_fem.geometry.plug import (
+    LEVEL_TARGETS,
+    LEVELS,
+    plug_parameters,
+    plug_statistics,
+    quarter_plug,
+    write_quarter_plug,
+)
+from cartilage_fem.geometry.quarter_cylinder import QUARTER_CYLINDER_FACES
 
 R, T = 2.75, 1.0
 CELL_TYPES = ["tetrahedron", "hexahedron"]

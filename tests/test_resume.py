@@ -12,14 +12,14 @@ import json
 import numpy as np
 import pytest
 
-from cartilage_fem import indentation
+from cartilage_fem.studies import indentation
 from cartilage_fem.errors import InputError
-from cartilage_fem.indentation import IndentationStudy, run_study
+from cartilage_fem.geometry.plug import quarter_plug
 from cartilage_fem.io import ScalarHistory
-from cartilage_fem.plug_mesh import quarter_plug
-from cartilage_fem.study_report import history_columns
+from cartilage_fem.studies.indentation import IndentationStudy, run_study
+from cartilage_fem.studies.indentation_report import history_columns
 
-STUDY = IndentationStudy(rate=120.0, depth=0.04, steps=8)
+STUDY = IndentationStudy(rate=120.0, indentation_depth=0.04, min_steps=8)
 
 
 def small_plug(comm):

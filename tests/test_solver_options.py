@@ -2,10 +2,10 @@
 
 from petsc4py import PETSc
 
-from cartilage_fem.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.solver import DEFAULT_PETSC_OPTIONS
+from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 
 
 def make(comm, **kwargs):

@@ -11,12 +11,12 @@ import pytest
 from reference_solutions import neo_hookean_uniaxial_strain_stress
 from scipy.optimize import brentq
 
-from cartilage_fem.confined_compression import confined_column, creep
 from cartilage_fem.errors import InputError
 from cartilage_fem.materials import NeoHookeanMatrix, StrainDependentPermeability
-from cartilage_fem.postprocessing import evaluate_at_points
+from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.solver import FractionToBoundary
+from cartilage_fem.studies.confined_compression import confined_column, creep
 
 G, N_S0 = 0.7722, 0.2  # Table 1 matrix modulus, n_f0 = 0.8
 PERMEABILITY = StrainDependentPermeability(alpha=0.1767, n_f0=1 - N_S0)
@@ -75,4 +75,4 @@ def test_a_compressive_load_beyond_the_linear_range_reaches_equilibrium_in_one_s
 def test_fraction_outside_the_unit_interval_is_refused(comm):
     problem = unit_cube_problem(comm)
     with pytest.raises(InputError, match="fraction to the boundary"):
-        FractionToBoundary(problem.solid.compaction_margin(problem.F), problem.w, np.zeros((1, 3)), fraction=1.0)
+        FractionToBoundary(problem.solid.compaction_margin(problem.deformation_gradient), problem.w, np.zeros((1, 3)), fraction=1.0)

@@ -1,4 +1,4 @@
-"""The indentation report (cartilage_fem.study_report) against numbers worked out here.
+"""The indentation report (cartilage_fem.studies.indentation_report) against numbers worked out here.
 
 Synthetic rate directories (a history.csv and summary.json written by the test, and a unit-cube
 XDMF written with DOLFINx) stand in for run_study's output: the table's onsets, end values and
@@ -8,6 +8,7 @@ cells it returns (checked through the cell centroids they encode).
 """
 
 import csv
+import dataclasses
 import json
 import math
 
@@ -16,16 +17,26 @@ import pytest
 from dolfinx import fem, io, mesh
 from mpi4py import MPI
 
-from cartilage_fem import study_report as sr
-from cartilage_fem.indentation import COLUMNS
+from cartilage_fem.studies import indentation_report as sr
+from cartilage_fem.studies.indentation import HISTORY_COLUMNS, IndentationStudy
 
 
 def write_history(directory, rows):
     directory.mkdir(parents=True, exist_ok=True)
     with open(directory / "history.csv", "w", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=COLUMNS)
+        writer = csv.DictWriter(fh, fieldnames=HISTORY_COLUMNS)
         writer.writeheader()
         writer.writerows(rows)
+
+
+def write_summary(directory, rate, depth=0.3, complete=True, **results):
+    """summary.json as run_study writes it: the settings (and output times) of the study, and
+    the results once complete. The swollen surface touches the indenter at z = 1 mm."""
+    directory.mkdir(parents=True, exist_ok=True)
+    study = IndentationStudy(rate=rate, indentation_depth=depth)
+    summary = {"study": dataclasses.asdict(study), "output_times_s": study.output_times,
+               "indenter_touch_z_mm": 1.0, "damaged_threshold": 0.01, "complete": complete, **results}
+    (directory / "summary.json").write_text(json.dumps(summary))
 
 
 def synthetic_rows(rate, depth, n, thickness=1.0):
@@ -41,7 +52,8 @@ def synthetic_rows(rate, depth, n, thickness=1.0):
                          newton_iterations=3 + k % 2, collagen_damaged_volume_fraction=collagen / 3,
                          collagen_max_damage=collagen, matrix_damaged_volume_fraction=matrix / 2,
                          matrix_max_damage=matrix,
-                         depth_of_max_collagen_damage_on_axis=math.nan if k < 5 else 0.3 - 0.02 * k))
+                         depth_of_max_collagen_damage_on_axis=math.nan if k < 5 else 0.3 - 0.02 * k,
+                         surface_z_on_axis_mm=1.0 - 0.98 * d))
     return rows
 
 
@@ -50,9 +62,8 @@ def test_table_of_a_complete_run(tmp_path):
     rows = synthetic_rows(rate, depth, n)
     directory = tmp_path / "rate_60"
     write_history(directory, rows)
-    (directory / "summary.json").write_text(json.dumps(
-        {"study": {"rate": rate, "depth": depth, "thickness": 1.0, "indenter_radius": 1.0}, "steps": n,
-         "wall_time_s": 12.5, **{k: v for k, v in rows[-1].items() if k != "newton_iterations"}}))
+    write_summary(directory, rate, depth, steps=n, wall_time_s=12.5,
+                  **{k: v for k, v in rows[-1].items() if k != "newton_iterations"})
     (row,) = sr.comparison_table([directory])
 
     onset = next(r for r in rows if r["collagen_max_damage"] > 0.01)  # step 4 (step 3 is exactly 0.01)
@@ -70,7 +81,7 @@ def test_table_of_a_complete_run(tmp_path):
     assert row["contact_radius_mm"] == pytest.approx(math.sqrt(depth))
     assert row["steps"] == n and row["newton_iterations"] == sum(3 + k % 2 for k in range(1, n + 1))
     assert row["wall_time_s"] == 12.5
-    assert row["surface_travel_on_axis_mm"] is None  # no solution.h5
+    assert row["surface_travel_on_axis_mm"] == pytest.approx(0.98 * depth)  # touch z - last surface z
     assert row["paper_collagen_max_damage_pct"] == ""  # the paper gives no number at 60 mm/min
 
     sr.write_csv([row], tmp_path / "table.csv")
@@ -87,18 +98,20 @@ def test_onset_depth_when_damage_starts_on_the_axis(tmp_path):
         if r["collagen_max_damage"] > 0:
             r["depth_of_max_collagen_damage_on_axis"] = 0.2
     write_history(tmp_path / "rate_5", rows)
+    write_summary(tmp_path / "rate_5", 5.0)
     (row,) = sr.comparison_table([tmp_path / "rate_5"])
     assert row["collagen_onset_depth_pct"] == pytest.approx(20.0)
     assert (row["paper_collagen_max_damage_pct"], row["paper_matrix_damaged_volume_pct"]) == ("21", "72")
 
 
 def test_an_unfinished_run_is_reported_and_flagged(tmp_path):
-    rows = synthetic_rows(15.0, 0.3, 12)[:6]  # stopped at 0.15 mm, no summary.json
+    rows = synthetic_rows(15.0, 0.3, 12)[:6]  # stopped at 0.15 mm: summary.json not complete
     write_history(tmp_path / "rate_15", rows)
+    write_summary(tmp_path / "rate_15", 15.0, complete=False)
     with open(tmp_path / "rate_15" / "history.csv", "a") as fh:
         fh.write("0.7,0.17")  # a line cut short while the run writes
     write_history(tmp_path / "rate_5", synthetic_rows(5.0, 0.3, 12))
-    (tmp_path / "rate_5" / "summary.json").write_text(json.dumps({"study": {"rate": 5.0}, "wall_time_s": 1.0}))
+    write_summary(tmp_path / "rate_5", 5.0, wall_time_s=1.0)
 
     assert [p.name for p in sr.find_rate_dirs(tmp_path)] == ["rate_5", "rate_15"]
     slow, fast = sr.comparison_table(sr.find_rate_dirs(tmp_path))
@@ -128,7 +141,7 @@ def write_tiny_xdmf(directory, times, cell_type=mesh.CellType.tetrahedron):
 @pytest.mark.parametrize("cell_type, faces", [(mesh.CellType.tetrahedron, 8), (mesh.CellType.hexahedron, 4)])
 def test_fields_at_a_compression(tmp_path, cell_type, faces):
     directory = tmp_path / "rate_60"  # 1 mm/s: compression c of the 1 mm plug is at t = c
-    directory.mkdir()
+    write_summary(directory, 60.0, complete=False)
     write_tiny_xdmf(directory, [0.0, 0.1 / 3, 0.1], cell_type)
     run = sr.read_rate(directory)
     fields = sr.read_fields(run, 0.1)
@@ -148,13 +161,14 @@ def test_fields_at_a_compression(tmp_path, cell_type, faces):
     assert np.all(np.abs(plane.cell_data["collagen_damage"] - 1.0 - face_x) < 0.25)
 
 
-def test_report_reads_surface_travel_from_the_fields_and_writes_its_files(tmp_path):
+def test_report_of_a_running_study_writes_its_table_and_figures(tmp_path):
     directory = tmp_path / "rate_60"
     write_history(directory, synthetic_rows(60.0, 0.3, 12))
+    write_summary(directory, 60.0, complete=False)  # still running
     write_tiny_xdmf(directory, [0.0, 0.05, 0.3])
     rows = sr.write_report(tmp_path, figures=True)
-    assert len(rows) == 1 and not rows[0]["complete"]  # no summary.json yet
-    assert rows[0]["surface_travel_on_axis_mm"] == pytest.approx(0.3)  # u_z = -t z at the top, t = 0.3
+    assert len(rows) == 1 and not rows[0]["complete"]
+    assert rows[0]["surface_travel_on_axis_mm"] == pytest.approx(0.98 * 0.3)
     for name in ("table.md", "table.csv", "force_indentation.png", "fig6_damage_at_30.png",
                  "fig8_collagen_progression.png"):
         assert (tmp_path / name).stat().st_size > 0

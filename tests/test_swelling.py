@@ -13,18 +13,18 @@ from dolfinx import fem
 from scipy.optimize import brentq
 
 from cartilage_fem import boundary_conditions as bc
-from cartilage_fem.composition import (
-    Composition,
-    depth_from_coordinate,
-    fixed_charge_density_eq9,
-    fluid_fraction_eq9,
-)
-from cartilage_fem.fibres import FibreNetwork
 from cartilage_fem.geometry import create_box
 from cartilage_fem.kinematics import volume_ratio
+from cartilage_fem.materials.composition import (
+    Composition,
+    depth_from_coordinate,
+    fixed_charge_density_from_depth,
+    fluid_fraction_from_depth,
+)
+from cartilage_fem.materials.fibres import FibreNetwork
 from cartilage_fem.materials.frpves import FRPVESMaterial
-from cartilage_fem.parameters import TABLE_1
-from cartilage_fem.postprocessing import evaluate_at_points
+from cartilage_fem.materials.parameters import TABLE_1
+from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.swelling import swell_to_equilibrium
 
@@ -55,7 +55,7 @@ def test_free_swelling_of_a_homogeneous_cube(comm, c_F0):
     composition = Composition.uniform(domain.mesh, 4, n_f0, 0.0, c_F0)
     material = FRPVESMaterial(composition, fibres=None)
     problem = BiphasicProblem(domain, material, material.permeability(), SYMMETRY_AND_BATH)
-    swell_to_equilibrium(problem, material, back_compute=False)
+    swell_to_equilibrium(problem, given_composition="reference")
     p = TABLE_1
     J = equilibrium_volume_ratio(n_f0, c_F0, p.matrix_shear_modulus, p.internal_osmotic_coefficient, p.RT,
                                  p.external_concentration)
@@ -72,18 +72,18 @@ def test_back_computed_composition_gives_eq9_in_the_swollen_state(comm):
     conditions = [bc.Displacement("bottom"), bc.Displacement("x0", component=0),
                   bc.Displacement("y0", component=1), bc.Drained("top"), bc.Drained("x1"), bc.Drained("y1")]
     problem = BiphasicProblem(domain, material, material.permeability(), conditions)
-    result = swell_to_equilibrium(problem, material, tolerance=1e-9)
+    result = swell_to_equilibrium(problem, tolerance=1e-9)
     assert result.volume_ratio_range[1] > 1.02  # it did swell
 
     Q = composition.fluid_fraction.function_space
     J = fem.Function(Q)
-    J.interpolate(fem.Expression(volume_ratio(problem.F), Q.element.interpolation_points))
+    J.interpolate(fem.Expression(volume_ratio(problem.deformation_gradient), Q.element.interpolation_points))
     z = 1.0 - Q.tabulate_dof_coordinates()[:, 2]  # reference depth of each quadrature point
     n_f0, c_F0 = composition.fluid_fraction.x.array, composition.fixed_charge_density.x.array
     n_f = (n_f0 - 1 + J.x.array) / J.x.array
     c_F = c_F0 * n_f0 / (n_f0 - 1 + J.x.array)
-    assert n_f == pytest.approx(fluid_fraction_eq9(z), abs=1e-8)
-    assert c_F == pytest.approx(fixed_charge_density_eq9(z), abs=1e-8)
+    assert n_f == pytest.approx(fluid_fraction_from_depth(z), abs=1e-8)
+    assert c_F == pytest.approx(fixed_charge_density_from_depth(z), abs=1e-8)
 
 
 def test_platen_displacement_is_measured_from_the_swollen_state(comm):
@@ -93,7 +93,7 @@ def test_platen_displacement_is_measured_from_the_swollen_state(comm):
     material = FRPVESMaterial(Composition.uniform(domain.mesh, 4, 0.8, 0.0, 0.2), fibres=None)
     platen = bc.Displacement("top", lambda t: -0.05 * t, component=2)
     problem = BiphasicProblem(domain, material, material.permeability(), SYMMETRY_AND_BATH[:3] + [platen])
-    swell_to_equilibrium(problem, material, SYMMETRY_AND_BATH, back_compute=False)
+    swell_to_equilibrium(problem, SYMMETRY_AND_BATH, given_composition="reference")
     swollen = evaluate_at_points(problem.displacement, [[1.0, 1.0, 1.0]])[0]
     assert swollen[2] > 0.02
     problem.set_time(1.0, 1.0)

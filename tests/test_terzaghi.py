@@ -1,4 +1,4 @@
-"""Terzaghi consolidation under a step load (verification.md §1), small strain, constant k.
+"""Terzaghi consolidation under a step load (docs/verification.md §1), small strain, constant k.
 
 A column of height H = 1 mm, drained on top, sealed base and walls, loaded at t = 0+ by q.
 Reference: Terzaghi (1925) series (reference_solutions), c_v = k H_A, T = c_v t / H^2.
@@ -7,10 +7,10 @@ Reference: Terzaghi (1925) series (reference_solutions), c_v = k H_A, T = c_v t 
 import numpy as np
 from reference_solutions import terzaghi_consolidation, terzaghi_pressure
 
-from cartilage_fem.confined_compression import confined_column, creep
 from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix, neo_hookean_lame_parameters
-from cartilage_fem.postprocessing import evaluate_at_points
+from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.studies.confined_compression import confined_column, creep
 from cartilage_fem.time_stepping import TimeStepping, run
 
 G, N_S0, K = 1.0 / 3.0, 0.5, 1.0e-3  # H_A = G (2 + n_s0/(1 - n_s0)) = 1 MPa, c_v = 1e-3 mm^2/s

@@ -1,11 +1,24 @@
-"""Constitutive laws. Each paper equation is one function; each model is a frozen dataclass."""
+"""The model: every equation of the paper as a function, every law as a small class.
 
-from cartilage_fem.materials.base import PermeabilityModel, SolidModel
+Table 1 (`parameters`), the depth-dependent composition of Eq. 9 (`composition`), the arcade
+fibre network (`fibres`), the matrix (Eq. 2, `neo_hookean`), the fibrils (Eqs. 4-6, `fibril`),
+the Donnan osmotic pressure (Eq. 7, `donnan`), the permeability (Eq. 8, `permeability`), damage
+(Eqs. 10-14, `damage`) and the FRPVES solid that combines them (Eqs. 1, 3, 13, `frpves`).
+"""
+
+from cartilage_fem.materials.base import ModelContext, OsmoticSolid, PermeabilityModel, SolidModel
+from cartilage_fem.materials.composition import Composition, depth_from_coordinate
+from cartilage_fem.materials.damage import Damage, DamageParameters
+from cartilage_fem.materials.fibres import ArcadeZones, FibreNetwork
+from cartilage_fem.materials.frpves import FRPVESMaterial
 from cartilage_fem.materials.neo_hookean import (
+    CompressibleNeoHookean,
     NeoHookeanMatrix,
     compressible_neo_hookean_stress,
     neo_hookean_lame_parameters,
+    standard_neo_hookean_stress,
 )
+from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.materials.permeability import (
     ConstantPermeability,
     StrainDependentPermeability,
@@ -13,12 +26,25 @@ from cartilage_fem.materials.permeability import (
 )
 
 __all__ = [
+    "TABLE_1",
+    "ArcadeZones",
+    "Composition",
+    "CompressibleNeoHookean",
     "ConstantPermeability",
+    "Damage",
+    "DamageParameters",
+    "FRPVESMaterial",
+    "FRPVESParameters",
+    "FibreNetwork",
+    "ModelContext",
     "NeoHookeanMatrix",
+    "OsmoticSolid",
     "PermeabilityModel",
     "SolidModel",
     "StrainDependentPermeability",
     "compressible_neo_hookean_stress",
+    "depth_from_coordinate",
     "neo_hookean_lame_parameters",
+    "standard_neo_hookean_stress",
     "strain_dependent_permeability",
 ]

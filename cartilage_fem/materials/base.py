@@ -38,7 +38,7 @@ class SolidModel(ABC):
         """A UFL scalar that must stay > 0 for the law to be valid (e.g. J - n_s0), or None."""
         return None
 
-    def check_step(self, F):
+    def step_error(self, F):
         """After a converged step: an error (e.g. DamageIncrementError) if the step must be repeated
         with a smaller time step, else None."""
         return None
@@ -53,6 +53,21 @@ class SolidModel(ABC):
     def output_fields(self, F) -> dict:
         """Named UFL scalars or vectors worth writing each output step (e.g. osmotic pressure)."""
         return {}
+
+
+class OsmoticSolid(SolidModel):
+    """A solid with fixed charges, whose Donnan osmotic pressure makes it swell in saline.
+
+    Free swelling (swelling.swell_to_equilibrium) needs three things of it: a `composition` with
+    the fluid fraction n_f0 and fixed charge density c_F0 as quadrature Functions (it may
+    back-compute them), and a way to ramp the fixed charges up from zero.
+    """
+
+    composition: object  # materials.composition.Composition
+
+    @abstractmethod
+    def set_osmotic_loading(self, fraction: float) -> None:
+        """Scale the fixed charges by fraction in [0, 1] (0: no osmotic pressure)."""
 
 
 class PermeabilityModel(ABC):

@@ -3,10 +3,12 @@
    dpi = phi_int R T sqrt(c_F^2 + 4 (gamma_ext/gamma_int)^2 c_ext^2) - 2 phi_ext R T c_ext
 
 c_F: fixed charge density of the extrafibrillar fluid in the current state (mEq/ml), c_ext the
-bath's salt concentration. Coefficient models (FRPVESParameters.osmotic_model):
+bath's salt concentration. Coefficient models (FRPVESParameters.osmotic_model)::
+
   "ideal"     phi_int = phi_ext = 1, gamma_ext/gamma_int = 1 (ideal Donnan)
   "constant"  phi_int, phi_ext, gamma_ext/gamma_int constants (default 0.93, 0.93, 1)
   "activity"  c_F-dependent phi_int and gamma_int (Huyghe/Wilson lineage, see activity_osmotic_pressure)
+
 The osmotic pressure is a property of the fluid's ions, not of the solid: damage leaves it alone.
 """
 
@@ -45,6 +47,7 @@ def activity_osmotic_pressure(c_F, c_ext, RT, iterations=FIXED_POINT_ITERATIONS)
     gamma_ext = gamma_MM(c_ext); iterate from the ideal gamma_ext/gamma_int = 1:
       c_tot = sqrt(c_F^2 + 4 (gamma_ext/gamma_int)^2 c_ext^2),  X = c_F / (c_F + c_tot),
       gamma_int = gamma_MM(c_tot / 2) exp(-K X);
+
     then phi_int = phi_MM (1 - K X), phi_ext = phi_MM, and dpi = RT (phi_int c_tot - 2 phi_ext c_ext).
     The fixed point is unrolled a fixed number of times so that UFL can differentiate it; it
     contracts fast (12 iterations reach 1e-12 for c_F <= 0.5 mEq/ml).

@@ -11,11 +11,12 @@ continuous function of F. Cutting P_f to zero at eps_f = 0 instead would make it
 whenever P2 != 0, and Newton stalls on such jumps.
 
 The dashpot update over a step, as a UFL expression of the current strain and the stored
-(eps_old, P2_old), so that ufl.derivative of it is the exact consistent tangent. Two schemes:
+(eps_old, P2_old), so that ufl.derivative of it is the exact consistent tangent. Two schemes::
+
   "exponential" (default) [choice]: the exact elastic response to the strain increment (eps_v
       frozen), then the exact relaxation at fixed strain over dt. First order in dt like backward
       Euler, but exact for a jump and for a hold, and bounded by the elastic response.
-  "backward_euler": the closed form of model.md. With x = P2, eliminating eps_v gives
+  "backward_euler": the closed form of docs/model.md §5.3. With x = P2, eliminating eps_v gives
       (x + E2)(x - eta deps/dt) + (eta/S2) dx/dt = 0, and backward Euler a quadratic. It treats
       exp(S2 deps) as 1/(1 - S2 deps): +42 % after a 1 % jump, unbounded past deps = 1/S2 = 2.3 %,
       so at the study's fast rates it needs thousands of steps per ramp.
@@ -25,7 +26,7 @@ import ufl
 
 
 def fibre_stretch(F, a0):
-    """lambda = |F a0| for a unit reference direction a0."""
+    """lambda = ``|F a0|`` for a unit reference direction a0."""
     Fa = F * a0
     return ufl.sqrt(ufl.dot(Fa, Fa))
 
@@ -63,7 +64,7 @@ def viscous_branch_stress_exponential(eps, eps_old, P2_old, dt, E2, S2, eta):
 
 
 def viscous_branch_stress_backward_euler(eps, eps_old, P2_old, dt, E2, S2, eta):
-    """Backward Euler (model.md): the + root of x^2 + b x + c = 0,
+    """Backward Euler (docs/model.md §5.3): the + root of x^2 + b x + c = 0,
     b = E2 + eta/(S2 dt) - eta (eps - eps_old)/dt,  c = -E2 eta (eps - eps_old)/dt - eta P2_old/(S2 dt).
     """
     rate = (eps - eps_old) / dt

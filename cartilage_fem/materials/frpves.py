@@ -10,6 +10,10 @@ the effective stress sigma_tot + p I; the fluid pressure p is the weak form's. W
 constituent is scaled by its integrity (Eq. 13): the matrix by 1 - D_m, fibril i (with its
 isotropic part) by 1 - D_i; the osmotic pressure is not damaged.
 
+The non-fibrillar matrix is Eq. 2 with Gm_nf by default; any SolidModel can take its place
+(`matrix=`), e.g. a standard compressible neo-Hookean law with its own Poisson's ratio; it is
+weighted and damaged like Eq. 2's.
+
 Internal variables: per fibre and quadrature point, the fibril strain eps+ and P2 of the last
 converged step, advanced in commit_step(); inside Newton the stress uses the same update written
 in UFL (materials.fibril), so the tangent is consistent.
@@ -18,13 +22,13 @@ in UFL (materials.fibril), so the tangent is consistent.
 import ufl
 from dolfinx import fem
 
-from cartilage_fem.composition import Composition
-from cartilage_fem.damage import Damage
 from cartilage_fem.errors import InputError
-from cartilage_fem.fibres import FibreNetwork, fibre_densities
 from cartilage_fem.kinematics import volume_ratio
-from cartilage_fem.materials.base import ModelContext, SolidModel
+from cartilage_fem.materials.base import ModelContext, OsmoticSolid, SolidModel
+from cartilage_fem.materials.composition import Composition
+from cartilage_fem.materials.damage import Damage
 from cartilage_fem.materials.donnan import osmotic_pressure
+from cartilage_fem.materials.fibres import FibreNetwork, fibre_densities
 from cartilage_fem.materials.fibril import (
     elastic_branch_stress,
     fibre_log_strain,
@@ -33,18 +37,32 @@ from cartilage_fem.materials.fibril import (
     tensile_strain,
     viscous_branch_stress,
 )
-from cartilage_fem.materials.neo_hookean import compressible_neo_hookean_stress
+from cartilage_fem.materials.neo_hookean import NeoHookeanMatrix, compressible_neo_hookean_stress
+from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.materials.permeability import StrainDependentPermeability
-from cartilage_fem.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.quadrature import quadrature_space
 
 
-class FRPVESMaterial(SolidModel):
-    """Eq. 1 solid for a given composition (quadrature fields) and fibre network (or None)."""
+class FRPVESMaterial(OsmoticSolid):
+    """The Eq. 1 solid of depth-dependent cartilage.
+
+    Args:
+        composition: n_f0, rho_c,tot and c_F0 at the quadrature points (Eq. 9).
+        fibres: the 9-fibre network (reference directions), or None for a fibre-free solid.
+        parameters: Table 1 (or overrides of it).
+        damage: the damage model (Eqs. 10-14), or None.
+        matrix: the non-fibrillar matrix's stress law sigma_nf(F) (a SolidModel, carrying its
+            own 1/J); default Eq. 2 with Gm_nf = parameters.matrix_shear_modulus and n_s0.
+    """
 
     def __init__(self, composition: Composition, fibres: FibreNetwork | None,
-                 parameters: FRPVESParameters = TABLE_1, damage: Damage | None = None):
+                 parameters: FRPVESParameters = TABLE_1, damage: Damage | None = None,
+                 matrix: SolidModel | None = None):
+        if matrix is not None and not isinstance(matrix, SolidModel):
+            raise InputError(f"the matrix must be a SolidModel, got {type(matrix).__name__}")
         self.composition, self.fibres, self.parameters, self.damage = composition, fibres, parameters, damage
+        self.matrix = matrix if matrix is not None else NeoHookeanMatrix(
+            parameters.matrix_shear_modulus, composition.solid_fraction)
         self.num_fibres = 0 if fibres is None else len(fibres.directions)
         if self.num_fibres not in (0, 9):
             raise InputError(f"the FRPVES network has 9 fibres (2 primary, 7 secondary), got {self.num_fibres}")
@@ -54,9 +72,15 @@ class FRPVESMaterial(SolidModel):
 
     # -- set-up ----------------------------------------------------------------------------
     def bind(self, context: ModelContext) -> None:
+        degree = self.composition.quadrature_degree
+        if degree != context.quadrature_degree:
+            raise InputError(f"the composition lives on quadrature degree {degree}, the problem integrates "
+                             f"with degree {context.quadrature_degree}: build it with the problem's "
+                             "Discretisation().quadrature_degree")
         self._dt = context.dt
         # Scales the fixed charges from 0 (no swelling) to 1: lets the swelling pre-step load gradually.
         self.osmotic_loading = fem.Constant(context.mesh, 1.0)
+        self.matrix.bind(context)
         if self.num_fibres:
             Q = quadrature_space(context.mesh, context.quadrature_degree, (self.num_fibres,))
             self.strain_old = fem.Function(Q, name="fibril_strain_previous")
@@ -64,6 +88,10 @@ class FRPVESMaterial(SolidModel):
         if self.damage is not None:
             self.damage.bind(context.mesh, context.quadrature_degree, self.num_fibres,
                              self.parameters.primary_to_secondary, context.dt)
+
+    def set_osmotic_loading(self, fraction: float) -> None:
+        """Scale the fixed charges by fraction (free swelling ramps it from 0 to 1)."""
+        self.osmotic_loading.value = fraction
 
     def permeability(self) -> StrainDependentPermeability:
         """Eq. 8 with this tissue's fluid fraction and Table 1 alpha, M."""
@@ -100,7 +128,7 @@ class FRPVESMaterial(SolidModel):
         """Eq. 1 without -p I, with each constituent scaled by its integrity 1 - D (Eq. 13)."""
         p, c = self.parameters, self.composition
         n_s0, rho_tot = c.solid_fraction, c.collagen_fraction
-        matrix = (1.0 - rho_tot) * compressible_neo_hookean_stress(F, p.matrix_shear_modulus, n_s0)
+        matrix = (1.0 - rho_tot) * self.matrix.cauchy_stress(F)
         solid = matrix if self.damage is None else self.damage.matrix_integrity() * matrix
         if self.num_fibres:
             isotropic = compressible_neo_hookean_stress(F, p.fibril_shear_modulus, n_s0)
@@ -118,19 +146,23 @@ class FRPVESMaterial(SolidModel):
     # -- internal variables ------------------------------------------------------------------
     def internal_state(self) -> tuple:
         fibres = (self.strain_old, self.viscous_stress_old) if self.num_fibres else ()
-        return fibres + (self.damage.internal_state() if self.damage is not None else ())
+        damage = self.damage.internal_state() if self.damage is not None else ()
+        return fibres + damage + tuple(self.matrix.internal_state())
 
-    def check_step(self, F):
-        if self.damage is None:
-            return None
+    def step_error(self, F):
+        """The matrix's reason to repeat the step, or the damage model's (too much damage)."""
+        error = self.matrix.step_error(F)
+        if error is not None or self.damage is None:
+            return error
         if self._damage_strains is None:
             self._damage_strains = self.damage.strain_expression(
                 F, self.fibre_strains(F) if self.num_fibres else [])
-        return self.damage.check(self._damage_strains)
+        return self.damage.step_error(self._damage_strains)
 
     def commit_step(self, F) -> None:
+        self.matrix.commit_step(F)
         if self.damage is not None:
-            self.damage.accept()  # the trial state of check_step, from this converged step
+            self.damage.accept()  # the trial state of step_error, from this converged step
         if not self.num_fibres:
             return
         if self._update is None:  # compile the two state expressions once

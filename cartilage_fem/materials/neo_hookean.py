@@ -1,4 +1,5 @@
-"""Compressible neo-Hookean matrix of the FRPVES model (Eq. 2 of Párraga Quiroga et al. 2017)."""
+"""Compressible neo-Hookean laws: the FRPVES matrix (Eq. 2 of Párraga Quiroga et al. 2017) and
+the standard compressible neo-Hookean solid with independent Lamé parameters."""
 
 from dataclasses import dataclass
 
@@ -51,3 +52,47 @@ class NeoHookeanMatrix(SolidModel):
 
     def compaction_margin(self, F):
         return volume_ratio(F) - self.n_s0
+
+
+def standard_neo_hookean_stress(F, shear_modulus, lame_lambda):
+    """Cauchy stress of the standard compressible neo-Hookean solid (e.g. Bonet & Wood),
+
+        sigma = (mu / J) (F F^T - I) + (lambda ln J / J) I,
+
+    with mu and lambda the Lamé parameters of its linearisation at F = I (any Poisson's ratio,
+    unlike Eq. 2, whose ratio is tied to n_s0). Free energy
+    psi = mu/2 (tr C - 3) - mu ln J + lambda/2 (ln J)^2.
+    """
+    J = volume_ratio(F)
+    I = ufl.Identity(F.ufl_shape[0])
+    return (shear_modulus / J) * (left_cauchy_green(F) - I) + (lame_lambda * ufl.ln(J) / J) * I
+
+
+@dataclass(frozen=True)
+class CompressibleNeoHookean(SolidModel):
+    """The standard compressible neo-Hookean solid (standard_neo_hookean_stress).
+
+    shear_modulus: mu (MPa); lame_lambda: lambda (MPa); numbers or dolfinx Functions. From a
+    Young's modulus and Poisson's ratio: CompressibleNeoHookean.from_young_poisson(E, nu).
+    """
+
+    shear_modulus: object = 1.0
+    lame_lambda: object = 1.0
+
+    def __post_init__(self):
+        require_positive("shear_modulus (mu)", self.shear_modulus)
+        require_positive("lame_lambda (lambda)", self.lame_lambda)
+
+    @classmethod
+    def from_young_poisson(cls, young_modulus: float, poisson_ratio: float) -> "CompressibleNeoHookean":
+        """mu = E / (2 (1 + nu)), lambda = E nu / ((1 + nu)(1 - 2 nu)); E in MPa, 0 < nu < 0.5."""
+        require_positive("Young's modulus E", young_modulus)
+        require_open_interval("Poisson's ratio nu", poisson_ratio, 0.0, 0.5)
+        E, nu = float(young_modulus), float(poisson_ratio)
+        return cls(E / (2.0 * (1.0 + nu)), E * nu / ((1.0 + nu) * (1.0 - 2.0 * nu)))
+
+    def cauchy_stress(self, F):
+        return standard_neo_hookean_stress(F, self.shear_modulus, self.lame_lambda)
+
+    def compaction_margin(self, F):
+        return volume_ratio(F)  # ln J: the law needs J > 0

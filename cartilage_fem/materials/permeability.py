@@ -2,9 +2,8 @@
 
 from dataclasses import dataclass
 
-from cartilage_fem.kinematics import volume_ratio
+from cartilage_fem.kinematics import current_fluid_fraction, volume_ratio
 from cartilage_fem.materials.base import PermeabilityModel
-from cartilage_fem.mixture import current_fluid_fraction
 from cartilage_fem.validation import require_open_interval, require_positive
 
 

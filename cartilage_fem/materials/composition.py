@@ -15,17 +15,17 @@ from cartilage_fem.quadrature import interpolate_expression, quadrature_space
 from cartilage_fem.validation import value_range
 
 
-def fluid_fraction_eq9(z):
+def fluid_fraction_from_depth(z):
     """Eq. 9: n_f = 0.9 - 0.2 z."""
     return 0.9 - 0.2 * z
 
 
-def collagen_fraction_eq9(z):
+def collagen_fraction_from_depth(z):
     """Eq. 9: rho_c,tot = 1.4 z^2 - 1.1 z + 0.59 (collagen volume per solid volume)."""
     return 1.4 * z**2 - 1.1 * z + 0.59
 
 
-def fixed_charge_density_eq9(z):
+def fixed_charge_density_from_depth(z):
     """Eq. 9: c_F = -0.1 z^2 + 0.24 z + 0.035 mEq/ml (per unit fluid volume)."""
     return -0.1 * z**2 + 0.24 * z + 0.035
 
@@ -60,6 +60,11 @@ class Composition:
     fixed_charge_density: fem.Function  # c_F0, mEq/ml
 
     @property
+    def quadrature_degree(self) -> int:
+        """The degree of the quadrature rule whose points carry the fields."""
+        return self.fluid_fraction.function_space.ufl_element().degree
+
+    @property
     def solid_fraction(self):
         """n_s0 = 1 - n_f0 (UFL)."""
         return 1.0 - self.fluid_fraction
@@ -69,7 +74,7 @@ class Composition:
         check_depth(depth)
         z = ufl.max_value(ufl.min_value(depth, 1.0), 0.0)
         return cls.from_expressions(depth.function_space.mesh, quadrature_degree,
-                                     fluid_fraction_eq9(z), collagen_fraction_eq9(z), fixed_charge_density_eq9(z))
+                                     fluid_fraction_from_depth(z), collagen_fraction_from_depth(z), fixed_charge_density_from_depth(z))
 
     @classmethod
     def uniform(cls, msh, quadrature_degree: int, fluid_fraction: float, collagen_fraction: float,
@@ -89,6 +94,15 @@ class Composition:
         composition = cls(*fields)
         composition.check()
         return composition
+
+    def set_values(self, *, fluid_fraction=None, fixed_charge_density=None) -> None:
+        """Replace the values at the quadrature points (local arrays incl. ghosts), e.g. the
+        reference composition back-computed by free swelling; checked like a new composition."""
+        for function, values in ((self.fluid_fraction, fluid_fraction),
+                                 (self.fixed_charge_density, fixed_charge_density)):
+            if values is not None:
+                function.x.array[:] = values
+        self.check()
 
     def check(self) -> None:
         lo, hi = value_range(self.fluid_fraction)

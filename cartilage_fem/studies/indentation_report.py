@@ -1,16 +1,18 @@
 """The indentation study's outputs turned into the paper's comparison table and figures.
 
-`indentation.run_study` writes per loading rate a directory `<out>/rate_<r>/` with `history.csv`
-(one row per accepted step), `summary.json` (written at the end only) and `solution.xdmf/.h5`
-(mesh, P1 displacement and pressure, DG0 cell averages at t = 0 and at 5, 10, 15, 20, 25, 27.5 and
-30 % compression). This module reads them (`read_rate`, `read_fields`), reduces them to the
-quantities Párraga Quiroga et al. (2017) report (`comparison_table`, writers `write_markdown`,
-`write_csv`) and draws the figures off screen with pyvista (`plot_force_indentation`,
-`plot_damage_at_30`, `plot_collagen_progression`). A run that stopped early, or is still going,
-is reported with what it has and marked incomplete.
+`studies.indentation.run_study` writes per loading rate a directory `<out>/rate_<r>/` with
+`summary.json` (every setting and the output times from the start, the results once finished),
+`history.csv` (one row per accepted step) and `solution.xdmf/.h5` (mesh, P1 displacement and
+pressure, DG0 cell averages at t = 0 and at the output times). This module reads those files
+only (`read_rate`, `read_fields`; no DOLFINx), reduces them to the quantities Párraga Quiroga et
+al. (2017) report (`comparison_table`, writers `write_markdown`, `write_csv`) and draws the
+figures off screen with pyvista (`plot_force_indentation`, `plot_damage_at_30`,
+`plot_collagen_progression`). A run that stopped early, or is still going, is reported with what
+it has and marked incomplete.
 
 Compression is the indentation (the indenter's travel since it touched the swollen surface) as
-a fraction of the plug thickness; "damaged" is D > 0.01 (`DamageParameters.damaged_threshold`).
+a fraction of the plug thickness; "damaged" is D above the run's damaged_threshold (0.01 by
+default, `DamageParameters.damaged_threshold`).
 """
 
 import csv
@@ -22,13 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cartilage_fem.damage import DamageParameters
-from cartilage_fem.indentation import IndentationStudy
-
-DAMAGED = DamageParameters().damaged_threshold
 SEVERE = 0.1  # a second onset threshold: damage visible on a 0..1 contour plot
-# run_study's output times as fractions of the depth (of the ramp)
-OUTPUT_FRACTIONS = (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)
 
 # Párraga Quiroga et al. (2017), values given in the text, by rate (mm/min); others not given numerically.
 PAPER = {
@@ -44,36 +40,64 @@ PAPER = {
 
 @dataclass(frozen=True)
 class RateRun:
-    """What one rate directory holds. Lengths in mm, rate in mm/min; summary is None until the
-    run has finished (run_study writes it last)."""
+    """What one rate directory holds. Lengths in mm, rate in mm/min, times in s."""
 
     path: Path
-    rate: float
-    depth: float
-    thickness: float
-    indenter_radius: float
+    summary: dict  # summary.json: settings from the start, results once complete
     rows: tuple  # history.csv rows: dicts of floats
-    summary: dict | None
+
+    @property
+    def study(self) -> dict:
+        return self.summary["study"]
+
+    @property
+    def rate(self) -> float:
+        return float(self.study["rate"])
+
+    @property
+    def depth(self) -> float:
+        """The indentation depth the run aims at."""
+        return float(self.study["indentation_depth"])
+
+    @property
+    def thickness(self) -> float:
+        return float(self.study["thickness"])
+
+    @property
+    def indenter_radius(self) -> float:
+        return float(self.study["indenter_radius"])
+
+    @property
+    def damaged_threshold(self) -> float:
+        return float(self.summary["damaged_threshold"])
+
+    @property
+    def touch_z(self) -> float:
+        """z (mm) of the swollen surface on the axis, where the indenter touches at t = 0."""
+        return float(self.summary["indenter_touch_z_mm"])
 
     def column(self, name: str) -> np.ndarray:
-        return np.array([row[name] for row in self.rows], dtype=float)
+        return np.array([row.get(name, math.nan) for row in self.rows], dtype=float)
 
     @property
     def compression(self) -> np.ndarray:
-        """Per step: indentation / thickness."""
+        """Indentation / thickness, per step."""
         return self.column("indentation_mm") / self.thickness
 
     @property
     def complete(self) -> bool:
-        """summary.json is there and the last step reached the target depth."""
-        return (self.summary is not None and bool(self.rows)
+        """The run has finished (summary.json says so) at the target depth."""
+        return (bool(self.summary.get("complete")) and bool(self.rows)
                 and self.rows[-1]["indentation_mm"] >= self.depth * (1 - 1e-6))
 
     @property
     def output_compressions(self) -> tuple:
-        """The compressions (fractions of the thickness) with fields in solution.h5 besides 0:
-        5, 10, 15, 20, 25, 27.5 and 30 % for the paper's 0.3 mm of a 1 mm plug."""
-        return tuple(f * self.depth / self.thickness for f in OUTPUT_FRACTIONS)
+        """The compressions (fractions of the thickness) of the output times, the fields in
+        solution.h5 besides t = 0."""
+        return tuple(self.compression_at(t) for t in self.summary["output_times_s"])
+
+    def compression_at(self, t: float) -> float:
+        return self.rate / 60.0 * t / self.thickness
 
     def time_at(self, compression: float) -> float:
         """The time (s) at which the indenter has travelled compression x thickness."""
@@ -111,23 +135,13 @@ def rate_from_name(path: str | Path) -> float:
 
 
 def read_rate(path: str | Path) -> RateRun:
-    """A rate directory: history rows and summary (if any); study settings from the summary, else
-    the rate from the directory name and IndentationStudy's defaults."""
+    """A rate directory: its summary and history rows (none yet while the plug swells)."""
     path = Path(path)
-    history = path / "history.csv"
-    rows = read_history(history) if history.exists() else []
-    summary = None
-    if (path / "summary.json").exists():
-        try:
-            summary = json.loads((path / "summary.json").read_text())
-        except json.JSONDecodeError:
-            summary = None
-    study = (summary or {}).get("study", {})
-    default = IndentationStudy()
-    rate = float(study["rate"]) if "rate" in study else rate_from_name(path)
-    return RateRun(path, rate, float(study.get("depth", default.depth)),
-                   float(study.get("thickness", default.thickness)),
-                   float(study.get("indenter_radius", default.indenter_radius)), tuple(rows), summary)
+    summary_file, history = path / "summary.json", path / "history.csv"
+    if not summary_file.exists():
+        raise FileNotFoundError(f"{path} has no summary.json: not a run of studies.indentation.run_study")
+    summary = json.loads(summary_file.read_text())
+    return RateRun(path, summary, tuple(read_history(history) if history.exists() else []))
 
 
 def find_rate_dirs(out: str | Path) -> list[Path]:
@@ -142,8 +156,7 @@ def read_fields(run: RateRun, compression: float, names=("collagen_damage", "mat
 
     Returns {"time": s, "points": (n, 3) reference coordinates, "cells": (m, 4 or 8) vertex indices,
     name: values} with P1 fields per vertex ((n,) or (n, 3)) and DG0 fields per cell ((m,)), in
-    the order of points/cells. A name missing from the file (e.g. matrix_deviatoric_strain in
-    older runs) is left out."""
+    the order of points/cells. A name the file lacks is left out."""
     import h5py  # only the field reader needs it
 
     path = run.path / "solution.h5"
@@ -172,16 +185,6 @@ def read_fields(run: RateRun, compression: float, names=("collagen_damage", "mat
         return None
 
 
-def axis_surface_height(run: RateRun, compression: float) -> float | None:
-    """z of the top surface on the axis (the vertex nearest (0, 0, thickness), displaced) at the
-    output time of a compression; None without those fields. At 0: where the indenter touches."""
-    fields = read_fields(run, compression, names=("displacement",))
-    if fields is None:
-        return None
-    top = np.argmin(np.linalg.norm(fields["points"] - [0.0, 0.0, run.thickness], axis=1))
-    return float(fields["points"][top, 2] + fields["displacement"][top, 2])
-
-
 # --- the table -------------------------------------------------------------------------------
 
 def _first(mask: np.ndarray):
@@ -205,18 +208,17 @@ def rate_row(run: RateRun) -> dict:
     row["collagen_max_damage_pct"] = _pct(last.get("collagen_max_damage"))
     row["matrix_damaged_volume_pct"] = _pct(last.get("matrix_damaged_volume_fraction"))
     axis_depth = "depth_of_max_collagen_damage_on_axis"
-    for suffix, threshold in (("", DAMAGED), ("_10", SEVERE)):
+    for suffix, threshold in (("", run.damaged_threshold), ("_10", SEVERE)):
         i = _first(run.column("collagen_max_damage") > threshold)
         row[f"collagen_onset{suffix}_compression_pct"] = None if i is None else _pct(c[i])
         row[f"collagen_onset{suffix}_depth_pct"] = None if i is None else _pct(run.rows[i].get(axis_depth))
     row["depth_of_max_collagen_damage_pct"] = _pct(last.get(axis_depth))
-    j = _first(run.column("matrix_max_damage") > DAMAGED)
+    j = _first(run.column("matrix_max_damage") > run.damaged_threshold)
     row["matrix_onset_compression_pct"] = None if j is None else _pct(c[j])
     row["force_N"] = last.get("force_N")
     row["contact_radius_mm"] = last.get("contact_radius_mm")
-    row["penetration_mm"] = last.get("penetration_mm")  # absent in runs before it was recorded
-    start, end = axis_surface_height(run, 0.0), axis_surface_height(run, run.output_compressions[-1])
-    row["surface_travel_on_axis_mm"] = None if start is None or end is None else start - end
+    row["penetration_mm"] = last.get("penetration_mm")
+    row["surface_travel_on_axis_mm"] = run.touch_z - last["surface_z_on_axis_mm"] if last else None
     row["steps"] = len(run.rows)
     row["newton_iterations"] = int(run.column("newton_iterations").sum()) if run.rows else 0
     row["wall_time_s"] = (run.summary or {}).get("wall_time_s")
@@ -252,8 +254,9 @@ def comparison_table(rate_dirs) -> list[dict]:
       sqrt(4 x quarter contact area / pi) at the end; penetration_mm: the largest penetration of
       the surface's vertices into the sphere at the end.
     - surface_travel_on_axis_mm: how far the top surface on the axis has moved down between t = 0
-      (swollen, the indenter touching) and 30 % compression, from solution.h5; less than the
-      indenter's 0.3 mm by the penalty contact's penetration. Blank without the 30 % fields.
+      (swollen, the indenter touching: summary's indenter_touch_z_mm) and the end (history's
+      surface_z_on_axis_mm); less than the indenter's travel by the penalty contact's
+      penetration.
     - steps: accepted time steps (history rows); newton_iterations: their sum; wall_time_s: the
       run's wall time from summary.json (blank while the run has not finished).
     - paper_*: the paper's value for the same quantity, blank where it gives none for the rate.
@@ -262,7 +265,7 @@ def comparison_table(rate_dirs) -> list[dict]:
 
 
 # (key, heading, format) of the written table
-COLUMNS = (
+TABLE_COLUMNS = (
     ("rate_mm_min", "rate (mm/min)", "{:g}"),
     ("status", "run", "{}"),
     ("collagen_max_damage_pct", "max D_c at end (%)", "{:.1f}"),
@@ -281,7 +284,7 @@ COLUMNS = (
     ("force_N", "force at end (N)", "{:.3g}"),
     ("contact_radius_mm", "contact radius at end (mm)", "{:.3f}"),
     ("penetration_mm", "penetration at end (mm)", "{:.3f}"),
-    ("surface_travel_on_axis_mm", "surface travel on axis at 30 % (mm)", "{:.3f}"),
+    ("surface_travel_on_axis_mm", "surface travel on axis at end (mm)", "{:.3f}"),
     ("steps", "steps", "{}"),
     ("newton_iterations", "Newton iterations", "{}"),
     ("wall_time_s", "wall time (s)", "{:.0f}"),
@@ -295,8 +298,8 @@ def _cell(value, fmt: str) -> str:
 
 
 def markdown_table(rows: list[dict]) -> str:
-    lines = ["| " + " | ".join(h for _, h, _ in COLUMNS) + " |", "|" + " --- |" * len(COLUMNS)]
-    lines += ["| " + " | ".join(_cell(row.get(k), f) for k, _, f in COLUMNS) + " |" for row in rows]
+    lines = ["| " + " | ".join(h for _, h, _ in TABLE_COLUMNS) + " |", "|" + " --- |" * len(TABLE_COLUMNS)]
+    lines += ["| " + " | ".join(_cell(row.get(k), f) for k, _, f in TABLE_COLUMNS) + " |" for row in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -305,8 +308,8 @@ def write_markdown(rows: list[dict], path: str | Path) -> None:
 
 
 def write_csv(rows: list[dict], path: str | Path) -> None:
-    """All of a row's keys (COLUMNS first, then 'complete', ...), raw numbers, blank for None."""
-    keys = [k for k, _, _ in COLUMNS]
+    """All of a row's keys (TABLE_COLUMNS first, then 'complete', ...), raw numbers, blank for None."""
+    keys = [k for k, _, _ in TABLE_COLUMNS]
     keys += [k for k in (rows[0] if rows else {}) if k not in keys]
     with open(path, "w", newline="") as fh:
         writer = csv.DictWriter(fh, fieldnames=keys)
@@ -405,16 +408,13 @@ def _damage_figure(panels, path, panel_size) -> None:
                          groups=[(n_rows, np.s_[:])], border=False,
                          window_size=(n_cols * panel_size[0], int((n_rows + 0.3) * panel_size[1])))
     plotter.set_background("white")
-    actor, fields, touch = None, {}, {}
+    actor, fields = None, {}
     for i, row in enumerate(panels):
         for j, (run, compression, name, label) in enumerate(row):
             plotter.subplot(i, j)
             if (run.path, compression) not in fields:
                 fields[run.path, compression] = read_fields(run, compression)
-            if run.path not in touch:
-                touch[run.path] = axis_surface_height(run, 0.0)
-            indenter = None if touch[run.path] is None else (
-                run.indenter_radius, touch[run.path] + run.indenter_radius - compression * run.thickness)
+            indenter = (run.indenter_radius, run.touch_z + run.indenter_radius - compression * run.thickness)
             actor = _panel(plotter, fields[run.path, compression], name, label, indenter) or actor
     plotter.subplot(n_rows, 0)
     if actor is not None:

@@ -129,7 +129,7 @@ def _msh_file_problem(path: Path) -> str | None:
 def check_mesh(msh: mesh.Mesh) -> None:
     """A 3-D volume mesh whose cells are all valid (non-degenerate, not tangled).
 
-    DOLFINx accepts either orientation of a cell and integrates with |det J|, so a negative det J
+    DOLFINx accepts either orientation of a cell and integrates with ``|det J|``, so a negative det J
     on its own is not an error; a cell is *inverted* when det J changes sign inside it (a tangled
     hexahedron) or vanishes (a flattened cell), since then the map to the reference cell is not
     one-to-one. det J is checked at the cell's vertices, where these defects show.

@@ -1,6 +1,6 @@
 """Unconfined compression of a cylindrical plug between smooth, impermeable platens.
 
-Quarter model (meshing.quarter_cylinder): symmetry planes x = 0 and y = 0, the bottom platen
+Quarter model (geometry.quarter_cylinder): symmetry planes x = 0 and y = 0, the bottom platen
 holds u_z = 0, the top platen prescribes u_z; both platens are frictionless and sealed, and the
 lateral surface is free and free-draining.
 """

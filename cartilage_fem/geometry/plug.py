@@ -5,7 +5,7 @@ thickness 1 mm on a rigid bone, indented on the axis by a rigid 1 mm-radius hemi
 depth: the contact radius reaches ~0.7-0.8 mm and the damage zone ~0.6 mm in radius and ~0.3 mm in
 depth. By symmetry a quarter (x >= 0, y >= 0) is meshed, axis along z through the origin, bone at
 z = 0 and the articular surface at z = thickness, with the faces named as in
-meshing.QUARTER_CYLINDER_FACES.
+QUARTER_CYLINDER_FACES.
 
 The element size -- the mean edge length -- is `fine_size` in the refinement region under the
 indenter, r <= refine_radius and z >= thickness - refine_depth, and grows linearly with the
@@ -36,22 +36,23 @@ import numpy as np
 import ufl
 from dolfinx import fem
 from dolfinx import mesh as dmesh
-from dolfinx.io import gmsh as gmshio
 from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
-from cartilage_fem.geometry import Domain
-from cartilage_fem.meshing import QUARTER_CYLINDER_FACES
+from cartilage_fem.geometry.domain import Domain
+from cartilage_fem.geometry.quarter_cylinder import (
+    QUARTER_CYLINDER_FACES,
+    add_quarter_cylinder,
+    distribute,
+    on_rank0,
+)
 
 PLUG_RADIUS = 2.75  # mm
 PLUG_THICKNESS = 1.0  # mm
-INDENTER_RADIUS = 1.0  # mm, hemisphere on the axis
-NONLOCAL_LENGTH = 0.025  # mm, the damage model's non-local length l
 REFINE_RADIUS = 1.0  # mm, beyond the ~0.8 mm contact radius
 REFINE_DEPTH = 0.5  # mm, beyond the ~0.3 mm deep damage zone
 SIZE_GRADIENT = 0.3  # d(size-field target)/d(distance from the refinement region)
 CELL_TYPES = ("tetrahedron", "hexahedron")
-CELL_TAG = 1  # physical group "cartilage"
 # Mean edge length of the cells in the refinement region / the size field's target there, as
 # measured with gmsh 4.15 (3-D Delaunay; 1.29-1.32 for tetrahedra and 0.39-0.40 for their
 # hexahedral subdivision on the 5k-20k levels).
@@ -152,34 +153,9 @@ def plug_parameters(
 
 
 def _build_model(p: PlugParameters) -> None:
-    """Geometry, physical groups, size field and 3-D mesh in the current gmsh model."""
-    gmsh.option.setNumber("General.Terminal", 0)
+    """Geometry, physical groups, size field and 3-D mesh in the current gmsh session."""
+    add_quarter_cylinder("quarter_plug", p.radius, p.thickness)
     gmsh.option.setNumber("General.NumThreads", 1)  # the same mesh on every run
-    gmsh.model.add("quarter_plug")
-    occ = gmsh.model.occ
-    cylinder = occ.addCylinder(0, 0, 0, 0, 0, p.thickness, p.radius)
-    box = occ.addBox(0, 0, 0, p.radius, p.radius, p.thickness)
-    (volume,), _ = occ.intersect([(3, cylinder)], [(3, box)])
-    occ.synchronize()
-    gmsh.model.addPhysicalGroup(3, [volume[1]], CELL_TAG, name="cartilage")
-    faces = {name: [] for name in QUARTER_CYLINDER_FACES}
-    tol = 1e-8 * max(p.radius, p.thickness)
-    for dim, tag in gmsh.model.getBoundary([volume], oriented=False):
-        x, y, z = occ.getCenterOfMass(dim, tag)
-        if abs(z) < tol:
-            faces["bottom"].append(tag)
-        elif abs(z - p.thickness) < tol:
-            faces["top"].append(tag)
-        elif abs(x) < tol:
-            faces["symmetry_x"].append(tag)
-        elif abs(y) < tol:
-            faces["symmetry_y"].append(tag)
-        else:
-            faces["lateral"].append(tag)
-    for name, tags in faces.items():
-        if len(tags) != 1:
-            raise RuntimeError(f"quarter plug: expected one {name} face, found {tags}")
-        gmsh.model.addPhysicalGroup(2, tags, QUARTER_CYLINDER_FACES[name], name=name)
 
     # h = fine + gradient * (distance from the region r <= R_f, z >= T - D_f), <= coarse
     fine, coarse = (size / EDGE_PER_TARGET[p.cell_type] for size in (p.fine_size, p.coarse_size))
@@ -201,56 +177,29 @@ def _build_model(p: PlugParameters) -> None:
     gmsh.model.mesh.generate(3)
 
 
-def _on_rank0(comm: MPI.Comm, work) -> None:
-    """Run work() on rank 0 inside a gmsh session (left open); a failure raises on every rank."""
-    error = None
-    if comm.rank == 0:
-        gmsh.initialize()
-        try:
-            work()
-        except Exception as exc:  # gmsh raises bare Exceptions
-            error = f"{type(exc).__name__}: {exc}"
-    error = comm.bcast(error, root=0)
-    if error:
-        if comm.rank == 0:
-            gmsh.finalize()
-        raise RuntimeError(f"quarter-plug mesh generation failed: {error}")
-
-
-def quarter_plug(
-    comm: MPI.Comm,
-    level: str | None = "coarse",
-    *,
-    radius: float = PLUG_RADIUS,
-    thickness: float = PLUG_THICKNESS,
-    cell_type: str = "tetrahedron",
-    refine_radius: float = REFINE_RADIUS,
-    refine_depth: float = REFINE_DEPTH,
-    fine_size: float | None = None,
-    coarse_size: float | None = None,
-    size_gradient: float = SIZE_GRADIENT,
-) -> Domain:
+def quarter_plug(comm: MPI.Comm, level: str | None = "coarse", **sizes) -> Domain:
     """The quarter plug (x, y >= 0, 0 <= z <= thickness), built on rank 0 and distributed.
 
-    level: a key of LEVELS ("coarse", "5k", "10k", "20k"); fine_size / coarse_size override the
-    level's sizes (with level=None both are required). Facets tagged as in
-    meshing.QUARTER_CYLINDER_FACES, cells tagged 1 ("cartilage")."""
-    p = plug_parameters(level, radius=radius, thickness=thickness, cell_type=cell_type,
-                        refine_radius=refine_radius, refine_depth=refine_depth,
-                        fine_size=fine_size, coarse_size=coarse_size, size_gradient=size_gradient)
-    _on_rank0(comm, lambda: _build_model(p))
-    try:
-        data = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=3)
-    finally:
-        if comm.rank == 0:
-            gmsh.finalize()
-    return Domain(data.mesh, data.facet_tags, dict(QUARTER_CYLINDER_FACES), data.cell_tags)
+    Args:
+        comm: the communicator to distribute the mesh over.
+        level: a key of LEVELS ("coarse", "5k", "10k", "20k"), or None with fine_size and
+            coarse_size given.
+        **sizes: radius, thickness, cell_type, refine_radius, refine_depth, fine_size,
+            coarse_size, size_gradient, as for plug_parameters (mm); explicit sizes override the
+            level's.
+
+    Returns:
+        A Domain with the faces of QUARTER_CYLINDER_FACES and the cells tagged 1 ("cartilage").
+    """
+    p = plug_parameters(level, **sizes)
+    on_rank0(comm, lambda: _build_model(p), "quarter-plug")
+    return distribute(comm, QUARTER_CYLINDER_FACES)
 
 
 def write_quarter_plug(path: str | Path, level: str | None = "coarse", *,
                        comm: MPI.Comm = MPI.COMM_WORLD, **kwargs) -> Path:
     """Write the quarter plug to a .msh file (rank 0 of comm), with its physical groups (facet
-    tags as in meshing.QUARTER_CYLINDER_FACES, cells "cartilage"), readable by
+    tags as in QUARTER_CYLINDER_FACES, cells "cartilage"), readable by
     geometry.read_gmsh. kwargs: as for quarter_plug. Returns the path on every rank."""
     path = Path(path)
     if path.suffix != ".msh":
@@ -262,7 +211,7 @@ def write_quarter_plug(path: str | Path, level: str | None = "coarse", *,
         path.parent.mkdir(parents=True, exist_ok=True)
         gmsh.write(str(path))
 
-    _on_rank0(comm, work)
+    on_rank0(comm, work, "quarter-plug")
     if comm.rank == 0:
         gmsh.finalize()
     comm.barrier()
@@ -290,15 +239,17 @@ class PlugStatistics:
     def as_dict(self) -> dict:
         return asdict(self)
 
-    def summary(self) -> str:
-        l = NONLOCAL_LENGTH  # noqa: E741
+    def summary(self, nonlocal_length: float | None = None) -> str:
+        """One line of text; with the damage model's non-local length l (mm), the mean edge
+        under the indenter also in units of l."""
+        in_l = (f" = {self.region_edge_mean / nonlocal_length:.2f} l, l = {nonlocal_length} mm"
+                if nonlocal_length else "")
         return (f"{self.num_cells} {self.cell_type} cells, {self.num_vertices} vertices, "
                 f"volume {self.volume:.5f} mm^3; edges {self.edge_min:.4f}-{self.edge_max:.4f} mm; "
                 f"under the indenter (r <= {self.refine_radius}, depth <= {self.refine_depth}): "
                 f"{self.region_cells} cells, edges min/mean/max "
-                f"{self.region_edge_min:.4f}/{self.region_edge_mean:.4f}/{self.region_edge_max:.4f} mm "
-                f"(mean = {self.region_edge_mean / l:.2f} l, l = {l} mm), "
-                f"max cell diameter {self.region_diameter_max:.4f} mm")
+                f"{self.region_edge_min:.4f}/{self.region_edge_mean:.4f}/{self.region_edge_max:.4f} mm"
+                f"{in_l}, max cell diameter {self.region_diameter_max:.4f} mm")
 
 
 def plug_statistics(domain: Domain, refine_radius: float = REFINE_RADIUS,

@@ -16,18 +16,12 @@ relaxation at nearly fixed load, until it is stable again.
 
 Maximum degradation (an option, off by default): the stress can use min(D, max_degradation) in
 Eq. 13, so that a fully damaged point keeps (1 - max_degradation) of its stiffness (the "maximum
-degradation" that finite-element codes' damage models offer). The default 1 is Eq. 13 exactly.
-It was made for the 10k plug at 120 mm/min, where Newton then failed at every step size at 29.8 %
-compression (full Newton steps squeezed fully damaged matrix under the indenter past J = n_s0).
-The Newton step limiter (solver.FractionToBoundary) has since removed that failure with Eq. 13
-as it is; measured with the floor, before the limiter:
-- 0.999 carries the run to 30 %, but the floor is not small on the fibres: a broken fibre at
-  log strain 0.3 still carries 0.1 % of E1 (exp(S1 0.3) - 1) = 0.3 MPa, as much as the intact
-  matrix. The results depart from Eq. 13 as soon as the first fibre passes D = 0.999 (~16 %
-  compression): at 25 % the matrix-damaged volume under the indenter is half.
-- A floor on the matrix alone does not help: the run fails at the same place.
-- 0.9999 (every constituent) is a small perturbation: a full run stays within 0.9 % of Eq. 13 in
-  force and 7 % in matrix-damaged volume (benchmarks/measured/README.md).
+degradation" of finite-element codes' damage models). The default 1 is Eq. 13 exactly, and
+needs no floor: Newton steps are shortened to keep J - n_s0 > 0 (solver.FractionToBoundary),
+which carries fully damaged matrix through compaction. A floor is not a small perturbation on
+the fibres (a broken fibre at log strain 0.3 still carries (1 - max_degradation) E1
+(exp(S1 0.3) - 1)); the measured effect of 0.999 and 0.9999 on the 10k plug is in
+benchmarks/measured/README.md.
 """
 
 from dataclasses import dataclass
@@ -35,37 +29,55 @@ from dataclasses import dataclass
 import numpy as np
 import ufl
 from dolfinx import fem
-from mpi4py import MPI
 
-from cartilage_fem.errors import ConvergenceError, InputError
+from cartilage_fem.errors import DamageIncrementError, InputError
 from cartilage_fem.kinematics import right_cauchy_green
 from cartilage_fem.nonlocal_averaging import NonlocalAverage, point_volumes
+from cartilage_fem.parallel import global_max, global_sum
 from cartilage_fem.quadrature import quadrature_space
 
 
-class DamageIncrementError(ConvergenceError):
-    """A step would increase damage by more than allowed: repeat it with a smaller time step."""
+def damage_from_history(kappa, onset, failure):
+    """Damage of a constituent from its history variable (Eq. 11).
 
+    D = 0 for kappa <= k0; (kc/kappa)(kappa - k0)/(kc - k0) for k0 < kappa < kc; 1 for kappa >= kc.
 
-def damage_eq11(kappa, onset, failure):
-    """Eq. 11: D = 0 for kappa <= k0; (kc/kappa)(kappa - k0)/(kc - k0) for k0 < kappa < kc; 1 beyond."""
+    Args:
+        kappa: the largest averaged strain seen (array).
+        onset: k0, the strain where damage starts.
+        failure: kc, the strain of complete damage.
+
+    Returns:
+        D in [0, 1], an array shaped like kappa.
+    """
     kappa = np.asarray(kappa, dtype=float)
     safe = np.maximum(kappa, onset)  # D = 0 below onset; avoids 0/0 at kappa = 0
     growing = (failure / safe) * (safe - onset) / (failure - onset)
     return np.where(kappa <= onset, 0.0, np.where(kappa >= failure, 1.0, growing))
 
 
-def deviatoric_strain_eq12(principal_strains):
-    """Eq. 12: eps_dev = (1/3) sqrt((e1 - e2)^2 + (e1 - e3)^2 + (e2 - e3)^2), last axis = e1, e2, e3."""
+def deviatoric_strain(principal_strains):
+    """The matrix's deviatoric strain (Eq. 12).
+
+    eps_dev = (1/3) sqrt((e1 - e2)^2 + (e1 - e3)^2 + (e2 - e3)^2).
+
+    Args:
+        principal_strains: principal (Hencky) strains e1, e2, e3 on the last axis.
+    """
     e1, e2, e3 = np.moveaxis(np.asarray(principal_strains, dtype=float), -1, 0)
     return np.sqrt((e1 - e2) ** 2 + (e1 - e3) ** 2 + (e2 - e3) ** 2) / 3.0
 
 
-def collagen_damage_eq14(fibre_damage, primary_to_secondary):
-    """Eq. 14: D_c = (C (D1 + D2) + D3 + ... + D9) / (2C + 7), fibres on the last axis."""
-    D = np.asarray(fibre_damage, dtype=float)
-    C = primary_to_secondary
-    return (C * (D[..., 0] + D[..., 1]) + D[..., 2:].sum(axis=-1)) / (2 * C + D.shape[-1] - 2)
+def collagen_damage(fibre_damage, primary_to_secondary):
+    """The reported collagen damage (Eq. 14): D_c = (C (D1 + D2) + D3 + ... + D9) / (2C + 7).
+
+    Args:
+        fibre_damage: the fibres' damage D1 ... Dn, primary fibres first: a sequence of numbers,
+            arrays or UFL scalars.
+        primary_to_secondary: C, the density ratio of a primary to a secondary fibre.
+    """
+    C, D = primary_to_secondary, list(fibre_damage)
+    return (C * (D[0] + D[1]) + sum(D[2:])) / (2 * C + len(D) - 2)
 
 
 @dataclass(frozen=True)
@@ -117,13 +129,13 @@ class Damage:
         if quadrature_degree > form_degree:
             raise InputError(f"damage quadrature degree {quadrature_degree} exceeds the forms' {form_degree}")
         self.Q = quadrature_space(msh, quadrature_degree, (n,))
-        self.damage = fem.Function(self.Q, name="damage")
+        self.D = fem.Function(self.Q, name="damage")
         # what the stress uses: the same Function, or its cell means on the forms' rule
-        self._in_form = self.damage if quadrature_degree == form_degree else \
+        self._in_form = self.D if quadrature_degree == form_degree else \
             fem.Function(quadrature_space(msh, form_degree, (n,)), name="damage_in_form")
-        self.history = fem.Function(self.Q, name="kappa")
+        self.kappa = fem.Function(self.Q, name="kappa")
         self._work = fem.Function(self.Q)
-        self._trial_damage = self._trial_history = None  # set by trial_update, used by accept
+        self._trial_D = self._trial_kappa = None  # set by trial_update, used by accept
         self._scalar = quadrature_space(msh, quadrature_degree)
         # the local Eq. 12 strain of the last accepted state (an output: what drives D_m)
         self.matrix_strain = fem.Function(self._scalar, name="matrix_deviatoric_strain")
@@ -153,8 +165,8 @@ class Damage:
 
     def internal_state(self) -> tuple:
         """The Functions that carry the damage state from step to step."""
-        return (self.history, self.damage, self.matrix_strain) + \
-            (() if self._in_form is self.damage else (self._in_form,))
+        return (self.kappa, self.D, self.matrix_strain) + \
+            (() if self._in_form is self.D else (self._in_form,))
 
     # -- staggered update ----------------------------------------------------------------------
     def strain_expression(self, F, fibre_strains):
@@ -178,7 +190,7 @@ class Damage:
         C[:, 0, 2] = C[:, 2, 0] = c[:, 4]
         C[:, 1, 2] = C[:, 2, 1] = c[:, 5]
         principal = 0.5 * np.log(np.linalg.eigvalsh(C))  # Hencky strains ln(lambda_i)
-        return np.column_stack([values[:, : self.num_fibres], deviatoric_strain_eq12(principal)])
+        return np.column_stack([values[:, : self.num_fibres], deviatoric_strain(principal)])
 
     def average(self, strains: np.ndarray) -> np.ndarray:
         """Eq. 10 per column (or the strains themselves for local damage)."""
@@ -194,14 +206,16 @@ class Damage:
         local = self.local_strains(strain_expression)
         self._trial_matrix_strain = local[:, -1].copy()
         averaged = self.average(local)
-        history = np.maximum(self.history.x.array.reshape(-1, n), averaged)
-        damage = np.maximum(self.damage.x.array.reshape(-1, n), damage_eq11(history, self._onsets, self._failures))
-        self._trial_history, self._trial_damage = history.ravel(), damage.ravel()
+        kappa = np.maximum(self.kappa.x.array.reshape(-1, n), averaged)
+        D = np.maximum(self.D.x.array.reshape(-1, n), damage_from_history(kappa, self._onsets, self._failures))
+        self._trial_kappa, self._trial_D = kappa.ravel(), D.ravel()
         owned = self.Q.dofmap.index_map.size_local * n
-        increment = np.max(self._trial_damage[:owned] - self.damage.x.array[:owned], initial=0.0)
-        return self.Q.mesh.comm.allreduce(float(increment), op=MPI.MAX)
+        return global_max(self.Q.mesh.comm, self._trial_D[:owned] - self.D.x.array[:owned], empty=0.0)
 
-    def check(self, strain_expression) -> DamageIncrementError | None:
+    def step_error(self, strain_expression) -> DamageIncrementError | None:
+        """The trial update of a converged step; the error that rejects the step (damage grows
+        by more than max_increment somewhere, at a time step above snapback_time_step), or None.
+        Below snapback_time_step the increment is capped instead (module docstring)."""
         increment = self.trial_update(strain_expression)
         bound = self.parameters.max_increment
         if increment <= bound:
@@ -209,30 +223,32 @@ class Damage:
         dt = float(self._dt.value) if self._dt is not None else np.inf
         if dt > self.parameters.snapback_time_step:
             return DamageIncrementError(f"damage would grow by {increment:.3f} in one step (limit {bound})")
-        self._trial_damage = np.minimum(self._trial_damage, self.damage.x.array + bound)  # snap-back
+        self._trial_D = np.minimum(self._trial_D, self.D.x.array + bound)  # snap-back
         return None
 
     def accept(self) -> None:
         """Make the last trial update the state (nothing if no step was checked, e.g. swelling)."""
-        if self._trial_damage is None:
+        if self._trial_D is None:
             return
-        self.history.x.array[:] = self._trial_history
-        self.damage.x.array[:] = self._trial_damage
+        self.kappa.x.array[:] = self._trial_kappa
+        self.D.x.array[:] = self._trial_D
         self.matrix_strain.x.array[:] = self._trial_matrix_strain
-        self._trial_damage = self._trial_history = None
-        if self._in_form is not self.damage:  # quadrature dofmaps are cell-major: cell means by reshape
+        self._trial_D = self._trial_kappa = None
+        if self._in_form is not self.D:  # quadrature dofmaps are cell-major: cell means by reshape
             n = self.num_fibres + 1
-            cells = self.damage.x.array.size // (n * self.Q.element.interpolation_points.shape[0])
-            means = self.damage.x.array.reshape(cells, -1, n).mean(axis=1)
+            cells = self.D.x.array.size // (n * self.Q.element.interpolation_points.shape[0])
+            means = self.D.x.array.reshape(cells, -1, n).mean(axis=1)
             self._in_form.x.array.reshape(cells, -1, n)[:] = means[:, None, :]
 
     # -- results -------------------------------------------------------------------------------
     def collagen_damage(self) -> np.ndarray:
         """D_c (Eq. 14) at the points (local array incl. ghost cells)."""
-        return collagen_damage_eq14(self.damage.x.array.reshape(-1, self.num_fibres + 1)[:, :-1], self.C)
+        D = self.D.x.array.reshape(-1, self.num_fibres + 1)
+        return collagen_damage(D[:, :-1].T, self.C)
 
     def matrix_damage(self) -> np.ndarray:
-        return self.damage.x.array.reshape(-1, self.num_fibres + 1)[:, -1]
+        """D_m at the points (local array incl. ghost cells)."""
+        return self.D.x.array.reshape(-1, self.num_fibres + 1)[:, -1]
 
     def summary(self, region=None) -> dict:
         """Damaged volume fraction (D > threshold) and maximum, for collagen (Eq. 14) and matrix,
@@ -243,24 +259,24 @@ class Damage:
         if region is not None:
             mask = np.asarray(region(self._scalar.tabulate_dof_coordinates()[:owned].T), dtype=bool)
         comm = self.Q.mesh.comm
-        total = comm.allreduce(float(V[mask].sum()), op=MPI.SUM)
+        total = global_sum(comm, V[mask])
         result = {}
         constituents = [("matrix", self.matrix_damage()[:owned])]
         if self.num_fibres:
             constituents.insert(0, ("collagen", self.collagen_damage()[:owned]))
         for name, D in constituents:
-            damaged = comm.allreduce(float(V[mask & (D > self.parameters.damaged_threshold)].sum()), op=MPI.SUM)
+            damaged = global_sum(comm, V[mask & (D > self.parameters.damaged_threshold)])
             result[f"{name}_damaged_volume_fraction"] = damaged / total if total > 0 else 0.0
-            result[f"{name}_max_damage"] = comm.allreduce(float(D[mask].max(initial=0.0)), op=MPI.MAX)
+            result[f"{name}_max_damage"] = global_max(comm, D[mask], empty=0.0)
         return result
 
     def output_fields(self) -> dict:
         """UFL expressions for the output writer: D_c, D_m, the history variables and the local
         matrix deviatoric strain (Eq. 12)."""
-        n, C, D = self.num_fibres, self.C, self.damage
-        fields = {"matrix_damage": D[n], "kappa_matrix": self.history[n],
+        n, D = self.num_fibres, self.D
+        fields = {"matrix_damage": D[n], "kappa_matrix": self.kappa[n],
                   "matrix_deviatoric_strain": self.matrix_strain}
         if n:
-            fields["collagen_damage"] = (C * (D[0] + D[1]) + sum(D[i] for i in range(2, n))) / (2 * C + n - 2)
-            fields.update({f"kappa_fibre_{i + 1}": self.history[i] for i in range(n)})
+            fields["collagen_damage"] = collagen_damage([D[i] for i in range(n)], self.C)
+            fields.update({f"kappa_fibre_{i + 1}": self.kappa[i] for i in range(n)})
         return fields

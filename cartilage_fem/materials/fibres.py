@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import numpy as np
 import ufl
 from dolfinx import fem
-from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
+from cartilage_fem.parallel import global_min
 
 SECONDARY_DIRECTIONS = np.array(
     [[1, 0, 0], [0, 1, 0], [0, 0, 1], [1, 1, 1], [-1, 1, 1], [1, -1, 1], [1, 1, -1]], dtype=float
@@ -72,13 +72,11 @@ class FibreNetwork:
     normalises them), primary fibres first."""
 
     directions: list
-    num_primary: int = 2
 
     def __post_init__(self):
         for i, d in enumerate(self.directions):
             norms = np.linalg.norm(d.x.array.reshape(-1, 3), axis=1)
-            comm = d.function_space.mesh.comm
-            shortest = comm.allreduce(norms.min() if norms.size else np.inf, op=MPI.MIN)
+            shortest = global_min(d.function_space.mesh.comm, norms)
             if not shortest > 1e-8:
                 raise InputError(f"fibre direction {i + 1} ({d.name}) has zero length somewhere")
 

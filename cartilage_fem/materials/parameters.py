@@ -68,10 +68,11 @@ class FRPVESParameters:
 
     @property
     def RT(self) -> float:
-        """R T in MPa per mEq/ml: 1 mEq/ml of monovalent ions is 1e3 mol/m^3, and J/m^3 = Pa."""
+        """R T in MPa per mEq/ml (1 mEq/ml of monovalent ions is 1e3 mol/m^3, and J/m^3 = Pa)."""
         return GAS_CONSTANT * self.temperature * 1.0e-3
 
 
+#: The values of Table 1, the defaults of `FRPVESParameters`.
 TABLE_1 = FRPVESParameters()
 
 

@@ -1,0 +1,100 @@
+"""The quarter of a cylindrical sample, in gmsh: its geometry and named faces, built once.
+
+Axis along z through the origin, 0 <= z <= height, in x >= 0, y >= 0 (symmetry planes x = 0 and
+y = 0). Both the uniform mesh here and the graded indentation plug (geometry.plug) are made from
+`add_quarter_cylinder`, so their faces carry the same names and tags.
+"""
+
+import gmsh
+from dolfinx.io import gmsh as gmshio
+from mpi4py import MPI
+
+from cartilage_fem.errors import InputError
+from cartilage_fem.geometry.domain import Domain
+
+QUARTER_CYLINDER_FACES = {"bottom": 1, "top": 2, "lateral": 3, "symmetry_x": 4, "symmetry_y": 5}
+CELL_TAG = 1  # the physical group "cartilage"
+
+
+def add_quarter_cylinder(name: str, radius: float, height: float) -> None:
+    """Add the quarter cylinder to gmsh as a new model, with the cell group "cartilage" and the
+    facet groups of QUARTER_CYLINDER_FACES: bottom (z = 0), top (z = height), lateral
+    (r = radius), symmetry_x (x = 0), symmetry_y (y = 0). gmsh must be initialised."""
+    gmsh.option.setNumber("General.Terminal", 0)
+    gmsh.model.add(name)
+    occ = gmsh.model.occ
+    cylinder = occ.addCylinder(0, 0, 0, 0, 0, height, radius)
+    box = occ.addBox(0, 0, 0, radius, radius, height)
+    (volume,), _ = occ.intersect([(3, cylinder)], [(3, box)])
+    occ.synchronize()
+    gmsh.model.addPhysicalGroup(3, [volume[1]], CELL_TAG, name="cartilage")
+    faces = {face: [] for face in QUARTER_CYLINDER_FACES}
+    tol = 1e-8 * max(radius, height)
+    for dim, tag in gmsh.model.getBoundary([volume], oriented=False):
+        x, y, z = occ.getCenterOfMass(dim, tag)
+        if abs(z) < tol:
+            faces["bottom"].append(tag)
+        elif abs(z - height) < tol:
+            faces["top"].append(tag)
+        elif abs(x) < tol:
+            faces["symmetry_x"].append(tag)
+        elif abs(y) < tol:
+            faces["symmetry_y"].append(tag)
+        else:
+            faces["lateral"].append(tag)
+    for face, tags in faces.items():
+        if len(tags) != 1:
+            raise RuntimeError(f"quarter cylinder: expected one {face} face, found {tags}")
+        gmsh.model.addPhysicalGroup(2, tags, QUARTER_CYLINDER_FACES[face], name=face)
+
+
+def on_rank0(comm: MPI.Comm, work, what: str) -> None:
+    """Run work() on rank 0 inside a gmsh session, left open for the caller to read or
+    distribute the model; a failure raises on every rank (naming what was being made)."""
+    error = None
+    if comm.rank == 0:
+        gmsh.initialize()
+        try:
+            work()
+        except Exception as exc:  # gmsh raises bare Exceptions
+            error = f"{type(exc).__name__}: {exc}"
+    error = comm.bcast(error, root=0)
+    if error:
+        if comm.rank == 0:
+            gmsh.finalize()
+        raise RuntimeError(f"{what} mesh generation failed: {error}")
+
+
+def distribute(comm: MPI.Comm, boundaries: dict) -> Domain:
+    """The current gmsh model (open on rank 0 after on_rank0) as a distributed Domain; closes gmsh."""
+    try:
+        data = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=3)
+    finally:
+        if comm.rank == 0:
+            gmsh.finalize()
+    return Domain(data.mesh, data.facet_tags, dict(boundaries), data.cell_tags)
+
+
+def quarter_cylinder(comm: MPI.Comm, radius: float, height: float, element_size: float) -> Domain:
+    """A uniform tetrahedral mesh of the quarter cylinder (unconfined compression, tests).
+
+    Args:
+        comm: the communicator to distribute the mesh over (built on rank 0).
+        radius, height: mm.
+        element_size: the target edge length, mm (gmsh MeshSizeMax; MeshSizeMin is half of it).
+
+    Returns:
+        A Domain with the faces of QUARTER_CYLINDER_FACES and the cell tag 1 ("cartilage").
+    """
+    if not (radius > 0 and height > 0 and 0 < element_size <= min(radius, height)):
+        raise InputError(f"need radius, height > 0 and 0 < element_size <= min(radius, height), "
+                         f"got {radius}, {height}, {element_size}")
+
+    def work():
+        add_quarter_cylinder("quarter_cylinder", radius, height)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", element_size)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", 0.5 * element_size)
+        gmsh.model.mesh.generate(3)
+
+    on_rank0(comm, work, "quarter-cylinder")
+    return distribute(comm, QUARTER_CYLINDER_FACES)

@@ -1,0 +1,95 @@
+"""Reductions over the owned part of distributed arrays, and point evaluation, correct under MPI.
+
+A dolfinx array holds the owned entries of a rank followed by its ghosts (copies of entries that
+other ranks own). A global minimum, maximum or sum must look at the owned entries only, or a
+ghost would be counted twice; each rank's empty array takes the reduction's neutral value.
+"""
+
+import numpy as np
+from dolfinx import fem, geometry
+from mpi4py import MPI
+
+
+def owned_values(function: fem.Function) -> np.ndarray:
+    """The entries of a Function's array that this rank owns (all components of its owned dofs)."""
+    x = function.x
+    return x.array[: x.index_map.size_local * x.block_size]
+
+
+def global_min(comm: MPI.Comm, values) -> float:
+    """min over every rank's values (+inf if all are empty); NaN propagates."""
+    values = np.asarray(values, dtype=float)
+    return comm.allreduce(float(values.min()) if values.size else np.inf, op=MPI.MIN)
+
+
+def global_max(comm: MPI.Comm, values, empty: float = -np.inf) -> float:
+    """max over every rank's values (empty if all are empty)."""
+    values = np.asarray(values, dtype=float)
+    return comm.allreduce(float(values.max()) if values.size else empty, op=MPI.MAX)
+
+
+def global_sum(comm: MPI.Comm, values) -> float:
+    """The sum of every rank's values."""
+    return comm.allreduce(float(np.sum(values)), op=MPI.SUM)
+
+
+def global_range(comm: MPI.Comm, values) -> tuple[float, float]:
+    """(min, max) over every rank's values."""
+    return global_min(comm, values), global_max(comm, values)
+
+
+def function_range(function: fem.Function) -> tuple[float, float]:
+    """(min, max) of a Function's owned values on all ranks."""
+    return global_range(function.function_space.mesh.comm, owned_values(function))
+
+
+def all_ranks(comm: MPI.Comm, flag: bool) -> bool:
+    """True if flag is True on every rank."""
+    return comm.allreduce(bool(flag), op=MPI.LAND)
+
+
+def any_rank(comm: MPI.Comm, flag: bool) -> bool:
+    """True if flag is True on some rank."""
+    return comm.allreduce(bool(flag), op=MPI.LOR)
+
+
+def assemble_global_scalar(form) -> float:
+    """A compiled scalar form assembled over the whole mesh (the sum of every rank's cells)."""
+    return form.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
+
+
+def evaluate_at_points(function, points) -> np.ndarray:
+    """Values of a Function (or sub-Function) at physical points, gathered on every rank.
+
+    Args:
+        function: the Function to evaluate.
+        points: (n, 3) coordinates (mesh units).
+
+    Returns:
+        (n,) values of a scalar, (n, k) of a k-vector. Each point is evaluated by the lowest rank
+        whose owned cells contain it, so a point on a partition boundary is counted once.
+
+    Raises:
+        ValueError: a point outside the mesh.
+    """
+    points = np.atleast_2d(np.asarray(points, dtype=float))
+    msh = function.function_space.mesh
+    num_owned = msh.topology.index_map(msh.topology.dim).size_local
+    tree = geometry.bb_tree(msh, msh.topology.dim, padding=1e-12)
+    candidates = geometry.compute_collisions_points(tree, points)
+    colliding = geometry.compute_colliding_cells(msh, candidates, points)
+    shape = (points.shape[0], int(np.prod(function.ufl_shape)) if function.ufl_shape else 1)
+    values = np.zeros(shape)
+    found = np.zeros(points.shape[0], dtype=np.int32)
+    for i in range(points.shape[0]):
+        cells = [c for c in colliding.links(i) if c < num_owned]
+        if cells:
+            values[i] = function.eval(points[i], np.array(cells[:1], dtype=np.int32))
+            found[i] = 1
+    comm = msh.comm
+    owner = comm.allreduce(np.where(found, comm.rank, comm.size), op=MPI.MIN)
+    if np.any(owner == comm.size):
+        raise ValueError(f"points outside the mesh: {points[owner == comm.size]}")
+    values[owner != comm.rank] = 0.0
+    values = comm.allreduce(values, op=MPI.SUM)
+    return values[:, 0] if not function.ufl_shape else values

@@ -1,0 +1,312 @@
+"""The indentation study of Párraga Quiroga et al. (2017), Section 2.3: set-up and one run.
+
+A quarter cartilage plug (radius 2.75 mm, 1 mm thick) on bone (bottom fixed, impermeable), with
+symmetry planes x = 0 and y = 0 and a free-draining lateral surface, first swells freely in
+0.15 M saline (top and lateral surfaces in the bath), then is indented on its axis by a rigid,
+frictionless hemisphere (radius 1 mm) moving down at a constant speed to 0.3 mm (30 % of the
+thickness). The top drains where it is out of contact and is sealed under the indenter. The
+material is the full FRPVES model with non-local damage.
+
+One run goes build → swell → restore or start → step → record → summarise (`run_study`).
+"""
+
+import json
+import logging
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from cartilage_fem import boundary_conditions as bc
+from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
+from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact
+from cartilage_fem.errors import InputError
+from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
+from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.materials.composition import Composition, depth_from_coordinate
+from cartilage_fem.materials.damage import Damage, DamageParameters
+from cartilage_fem.materials.fibres import FibreNetwork
+from cartilage_fem.materials.frpves import FRPVESMaterial
+from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
+from cartilage_fem.parallel import evaluate_at_points
+from cartilage_fem.problem import BiphasicProblem, Discretisation
+from cartilage_fem.solver import reused_factorisation_options
+from cartilage_fem.swelling import swell_to_equilibrium
+from cartilage_fem.time_stepping import TimeStepping, run
+
+logger = logging.getLogger(__name__)
+
+PAPER_RATES = (5.0, 15.0, 60.0, 120.0)  # mm/min
+# Fields are written at these fractions of the indentation depth: 5, 10, ..., 27.5, 30 % of a
+# 1 mm plug for the paper's 0.3 mm (the compressions of its Figs. 6-8).
+OUTPUT_FRACTIONS = (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)
+CHECKPOINT_EVERY = 20  # steps, besides every output time
+REQUIRED_BOUNDARIES = ("bottom", "top", "lateral", "symmetry_x", "symmetry_y")
+
+# history.csv, one row per accepted step
+HISTORY_COLUMNS = [
+    "t_s", "indentation_mm", "force_N", "contact_radius_mm", "penetration_mm", "newton_iterations",
+    "collagen_damaged_volume_fraction", "collagen_max_damage",
+    "matrix_damaged_volume_fraction", "matrix_max_damage", "depth_of_max_collagen_damage_on_axis",
+    "surface_z_on_axis_mm",
+]
+
+
+@dataclass(frozen=True)
+class IndentationStudy:
+    """One indentation run. Lengths in mm, speed in mm/min, penalty in MPa/mm.
+
+    Attributes:
+        rate: indenter speed (the paper: 5, 15, 60, 120 mm/min).
+        indentation_depth: the indenter's travel after touching the swollen surface (0.3 mm).
+        indenter_radius, plug_radius, thickness: the geometry (1, 2.75, 1 mm).
+        level, cell_type: the quarter-plug mesh (geometry.plug.LEVELS).
+        penalty: contact penalty eps_N (penetration = contact pressure / eps_N).
+        augmentations, penetration_tolerance: augmented-Lagrangian contact (0: pure penalty).
+        min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
+            more where damage needs smaller ones.
+        factorisation_lag: Newton iterations per LU factorisation (solver.reused_factorisation_options).
+        parameters: Table 1; damage: the damage parameters (Eqs. 10-14).
+    """
+
+    rate: float = 5.0
+    indentation_depth: float = 0.3
+    indenter_radius: float = 1.0
+    plug_radius: float = PLUG_RADIUS
+    thickness: float = PLUG_THICKNESS
+    level: str = "coarse"
+    cell_type: str = "tetrahedron"
+    penalty: float = 2000.0  # 0.01 mm penetration at 20 MPa: 3 % of the 0.3 mm depth
+    augmentations: int = 0
+    penetration_tolerance: float = 1.0e-3
+    min_steps: int = 30
+    factorisation_lag: int = 1
+    parameters: FRPVESParameters = TABLE_1
+    damage: DamageParameters = field(default_factory=DamageParameters)
+
+    def __post_init__(self):
+        if not self.rate > 0:
+            raise InputError(f"indentation speed must be > 0 mm/min, got {self.rate}")
+        if not 0 < self.indentation_depth < self.thickness:
+            raise InputError(f"indentation depth {self.indentation_depth} mm must lie in (0, thickness = "
+                             f"{self.thickness} mm)")
+        if not 0 < self.indenter_radius < self.plug_radius:
+            raise InputError(f"the indenter (radius {self.indenter_radius} mm) must be smaller than the plug "
+                             f"(radius {self.plug_radius} mm)")
+        if self.min_steps < 1 or not self.penalty > 0:
+            raise InputError("need min_steps >= 1 and penalty > 0")
+        if self.augmentations < 0 or not self.penetration_tolerance > 0:
+            raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
+        reused_factorisation_options(self.factorisation_lag)  # raises for a lag < 1
+
+    @property
+    def ramp_time(self) -> float:
+        """s, from touching to the full indentation depth."""
+        return self.indentation_depth / (self.rate / 60.0)
+
+    @property
+    def output_times(self) -> list[float]:
+        """s, the times of the XDMF fields besides t = 0 (OUTPUT_FRACTIONS of the ramp)."""
+        return [self.ramp_time * f for f in OUTPUT_FRACTIONS]
+
+
+class Indenter:
+    """The sphere moving down at the study's speed, from touching the swollen surface at t = 0.
+
+    Its path is relative to where it touches: once swelling is done, run_study places the
+    contact term's origin on the swollen surface and engages it."""
+
+    def __init__(self, study: IndentationStudy):
+        self.study = study
+
+    def centre(self, t: float) -> tuple:
+        """The centre (mm) relative to the touch point on the axis."""
+        s = self.study
+        return (0.0, 0.0, s.indenter_radius - s.rate / 60.0 * max(t, 0.0))
+
+    def indentation(self, t: float) -> float:
+        """mm travelled since touching, at time t (s)."""
+        return min(self.study.rate / 60.0 * t, self.study.indentation_depth)
+
+
+@dataclass
+class IndentationSetup:
+    """What build() makes: the problem (material: problem.solid), the indenter and the
+    conditions while the plug swells (the top free in the bath)."""
+
+    problem: BiphasicProblem
+    indenter: Indenter
+    swelling_conditions: list
+
+
+def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
+    """The problem of a study; domain: a mesh of your own with the same boundary names, else the
+    study's quarter plug."""
+    domain = domain or quarter_plug(comm, study.level, radius=study.plug_radius, thickness=study.thickness,
+                                    cell_type=study.cell_type)
+    missing = [name for name in REQUIRED_BOUNDARIES if name not in domain.boundaries]
+    if missing:
+        raise InputError(f"the mesh lacks the boundary tags {missing} (needs {list(REQUIRED_BOUNDARIES)})")
+    discretisation = Discretisation()
+    depth = depth_from_coordinate(domain.mesh, surface=study.thickness, bone=0.0)
+    material = FRPVESMaterial(Composition.from_depth(depth, discretisation.quadrature_degree),
+                              FibreNetwork.arcade(depth), study.parameters, Damage(study.damage))
+    indenter = Indenter(study)
+    contact = RigidSphereContact("top", study.indenter_radius, indenter.centre, study.penalty,
+                                 study.augmentations, study.penetration_tolerance)
+    supports = [bc.Displacement("bottom"), bc.Displacement("symmetry_x", component=0),
+                bc.Displacement("symmetry_y", component=1), bc.Drained("lateral"), bc.Sealed("bottom")]
+    loading = supports + [contact, DrainedOutsideContact(contact)]
+    # Full Newton steps, not a backtracking line search: where a node enters contact the
+    # consistent penalty tangent is indefinite sideways and backtracking crawls (steps failed
+    # after 25 iterations at any dt on the 5k plug; full steps pass in 4-5). Steps towards
+    # J = n_s0 are still shortened by the problem's step limiter, and a failed step is cut back.
+    options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag)}
+    problem = BiphasicProblem(domain, material, material.permeability(), loading,
+                              discretisation=discretisation, petsc_options=options)
+    problem.contacts[0].engage(False)  # the indenter arrives after swelling (run_study)
+    return IndentationSetup(problem, indenter, supports + [bc.Drained("top")])
+
+
+def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: bool = False) -> dict:
+    """Swell, indent, and write solution.xdmf, history.csv (per step) and summary.json into out.
+
+    Args:
+        study: the settings.
+        out: the run's directory.
+        comm: the communicator to run on.
+        domain: a mesh of your own (build()), else the study's quarter plug.
+        resume: return a finished run's summary without work, or continue a stopped one from
+            its checkpoint (same mesh and number of ranks).
+
+    Returns:
+        The summary, also in out/summary.json. It holds every setting, the output times, the touch
+        height of the indenter, the counters and the last history row. Forces are of the full
+        plug (4 x the quarter); damage scalars are "under the indenter": within the indenter's
+        radius of the axis. A checkpoint (out/checkpoint) is written at every output time and
+        every CHECKPOINT_EVERY steps.
+    """
+    out = Path(out)
+    summary_file = out / "summary.json"
+    previous = _read_summary(summary_file, comm) if resume else None
+    if previous is not None and previous.get("complete"):
+        logger.info("indentation at %g mm/min: finished before (%s)", study.rate, summary_file)
+        return previous
+    checkpoint_dir = out / "checkpoint"
+    if resume:  # before the set-up and the swelling, which take minutes on the finer plugs
+        refuse_unresumable(checkpoint_dir, comm, [out / "history.csv", out / "solution.xdmf"])
+    start = time.perf_counter()
+
+    setup = build(study, comm, domain)  # build
+    problem = setup.problem
+    logger.info("indentation at %g mm/min: %d cells on %d rank(s); free swelling", study.rate,
+                problem.domain.mesh.topology.index_map(3).size_global, comm.size)
+    swell_to_equilibrium(problem, setup.swelling_conditions, tolerance=1e-6)  # swell
+    touch = np.array([0.0, 0.0, study.thickness + surface_displacement_on_axis(problem, study)[2]])
+    problem.contacts[0].set_origin(touch)
+    problem.contacts[0].engage(True)
+    problem.set_time(0.0, 1.0)
+
+    checkpoint = Checkpoint(checkpoint_dir, problem)  # restore or start
+    done = {"t": 0.0, "dt": study.ramp_time / study.min_steps, "steps": 0, "newton_iterations": 0,
+            "wall_time_s": 0.0}
+    restored = resume and checkpoint.exists()
+    if restored:
+        done = checkpoint.load()
+        logger.info("  resuming from the checkpoint at t = %.4g s (step %d)", done["t"], done["steps"])
+    if comm.rank == 0:
+        out.mkdir(parents=True, exist_ok=True)
+    summary = {"study": asdict(study), "output_times_s": study.output_times, "indenter_touch_z_mm": touch[2],
+               "damaged_threshold": study.damage.damaged_threshold, "ranks": comm.size, "complete": False}
+    write_json(summary_file, summary, comm)
+
+    recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored)
+    stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.ramp_time / study.min_steps,
+                            dt_min=1e-6 * study.ramp_time)
+    steps = run(problem, study.ramp_time, stepping, output_times=study.output_times, on_step=recorder,
+                t_start=done["t"])  # step, record
+    last = recorder.close()
+
+    summary.update(complete=True, steps=done["steps"] + len(steps),  # summarise
+                   total_newton_iterations=recorder.newton_iterations,
+                   wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
+                   resumed_from_t_s=done["t"] if restored else None,
+                   **{k: last[k] for k in HISTORY_COLUMNS if k != "newton_iterations"})
+    write_json(summary_file, summary, comm)
+    return summary
+
+
+def surface_displacement_on_axis(problem, study: IndentationStudy) -> np.ndarray:
+    """The displacement (mm) of the top surface's point on the axis."""
+    return evaluate_at_points(problem.displacement, [[0.0, 0.0, study.thickness]])[0]
+
+
+def _read_summary(path: Path, comm) -> dict | None:
+    text = (path.read_text() if path.exists() else None) if comm.rank == 0 else None
+    text = comm.bcast(text)
+    return None if text is None else json.loads(text)
+
+
+class StepRecorder:
+    """What run_study keeps of every accepted step: a history.csv row (HISTORY_COLUMNS), the XDMF
+    fields at output times, a checkpoint at output times and every CHECKPOINT_EVERY steps, and a
+    progress line (INFO).
+
+    done: what the run had done before (t = 0 and no steps for a new run); append: continue the
+    outputs of a restored run."""
+
+    def __init__(self, study, problem, indenter, out: Path, checkpoint: Checkpoint, done: dict,
+                 start: float, append: bool):
+        self.study, self.problem, self.indenter, self.start = study, problem, indenter, start
+        self.comm = problem.domain.mesh.comm
+        self.contact, self.damage = problem.contacts[0], problem.solid.damage
+        self.checkpoint, self.done = checkpoint, done
+        self.xdmf = XDMFSeries(out / "solution.xdmf", problem, append=append)
+        keep = ("t_s", done["t"]) if append else None
+        self.history = ScalarHistory(out / "history.csv", HISTORY_COLUMNS, self.comm, keep_until=keep)
+        if not append:
+            self.xdmf.write(0.0)
+        self.newton_iterations = done["newton_iterations"]  # running total
+        points = self.damage.Q.tabulate_dof_coordinates()[: self.damage.Q.dofmap.index_map.size_local]
+        self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.indenter_radius  # owned points
+        self._axis_heights = points[self._on_axis, 2]
+
+    def _under_indenter(self, x):
+        return np.hypot(x[0], x[1]) <= self.study.indenter_radius
+
+    def _depth_of_max_collagen_damage_on_axis(self) -> float:
+        """Depth (fraction of the thickness) of the largest D_c within 0.1 radius of the axis."""
+        D_c = self.damage.collagen_damage()[: self._on_axis.size][self._on_axis]
+        local = (D_c.max(initial=-1.0), self._axis_heights[np.argmax(D_c)] if D_c.size else 0.0)
+        largest, height = max(self.comm.allgather(local))
+        return (self.study.thickness - height) / self.study.thickness if largest > 0 else np.nan
+
+    def __call__(self, info) -> None:
+        self.newton_iterations += info.newton_iterations
+        summary = self.damage.summary(region=self._under_indenter)
+        indentation = self.indenter.indentation(info.t)
+        penetration = self.contact.penetration()  # at the face's displacement nodes
+        surface_z = self.study.thickness + surface_displacement_on_axis(self.problem, self.study)[2]
+        self.history.append(t_s=info.t, indentation_mm=indentation, force_N=-4 * self.contact.force(),
+                            contact_radius_mm=np.sqrt(4 * self.contact.contact_area() / np.pi),
+                            penetration_mm=penetration, newton_iterations=info.newton_iterations,
+                            depth_of_max_collagen_damage_on_axis=self._depth_of_max_collagen_damage_on_axis(),
+                            surface_z_on_axis_mm=surface_z, **summary)
+        if info.is_output_time:
+            self.xdmf.write(info.t)
+        if info.is_output_time or info.step % CHECKPOINT_EVERY == 0:
+            self.checkpoint.save(info.t, info.next_dt, steps=self.done["steps"] + info.step,
+                                 newton_iterations=self.newton_iterations,
+                                 wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
+        cut = f" ({info.cutbacks} cut-backs)" if info.cutbacks else ""
+        logger.info("  t = %.4g s  indentation %.3f mm  force %.3g N  penetration %.2g mm  Newton %d%s  "
+                    "D_c max %.3f  D_m max %.3f", info.t, indentation, self.history.rows[-1]["force_N"],
+                    penetration, info.newton_iterations, cut, summary["collagen_max_damage"],
+                    summary["matrix_max_damage"])
+
+    def close(self) -> dict:
+        """Close the files; the last history row."""
+        self.xdmf.close()
+        self.history.close()
+        return self.history.rows[-1]
