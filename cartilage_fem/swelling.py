@@ -39,6 +39,7 @@ class SwellingResult:
     iterations: int  # swelling / back-computation passes
     fluid_fraction_error: float  # max |n_f(J) - n_f,eq| at the quadrature points
     volume_ratio_range: tuple[float, float]  # min, max J of the swollen state
+    solid_report: object = None  # what the solid reports at the swollen state (e.g. its damage)
 
 
 def solve_equilibrium(problem, *, load_steps: int = 4, equilibrium_dt: float = 1.0e7,
@@ -127,4 +128,5 @@ def swell_to_equilibrium(problem, conditions=None, *, given_composition: str = "
     problem.measure_displacements_from_current_state()
     J.interpolate(J_expr)
     problem.t.value = 0.0
-    return SwellingResult(iteration, error, function_range(J))
+    report = solid.at_swollen_state(problem.deformation_gradient)
+    return SwellingResult(iteration, error, function_range(J), report)

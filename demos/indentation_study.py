@@ -57,6 +57,9 @@ def parse_arguments(argv=None):
     parser.add_argument("--max-degradation", type=float, default=DAMAGE.max_degradation,
                         help="largest damage the stress sees: a fully damaged point keeps 1 - this of its "
                              "stiffness (1, the default: Eq. 13 exactly; see cartilage_fem.materials.damage)")
+    parser.add_argument("--strain-reference", default=DAMAGE.strain_reference, choices=["reference", "swollen"],
+                        help="what the damage strains are measured from: the stress-free mesh or the "
+                             "free-swollen state (docs/model.md, modelling choices)")
     parser.add_argument("--penalty", type=float, default=STUDY.penalty,
                         help="contact penalty eps_N, MPa/mm (penetration = contact pressure / eps_N)")
     parser.add_argument("--augmentations", type=int, default=STUDY.augmentations,
@@ -82,7 +85,8 @@ def studies_from(args) -> list[IndentationStudy]:
     """One study per rate, every setting checked before any work (InputError)."""
     parameters = TABLE_1.with_overrides(parse_overrides(args.param))
     damage = dataclasses.replace(DAMAGE, length=None if args.local else args.length,
-                                 max_increment=args.max_damage_increment, max_degradation=args.max_degradation)
+                                 max_increment=args.max_damage_increment, max_degradation=args.max_degradation,
+                                 strain_reference=args.strain_reference)
     base = dataclasses.replace(
         STUDY, indentation_depth=args.depth, level=args.level, cell_type=args.cell_type, min_steps=args.min_steps,
         penalty=args.penalty, augmentations=args.augmentations, penetration_tolerance=args.penetration_tolerance,

@@ -35,7 +35,8 @@ def write_summary(directory, rate, depth=0.3, complete=True, **results):
     directory.mkdir(parents=True, exist_ok=True)
     study = IndentationStudy(rate=rate, indentation_depth=depth)
     summary = {"study": dataclasses.asdict(study), "output_times_s": study.output_times,
-               "indenter_touch_z_mm": 1.0, "damaged_threshold": 0.01, "complete": complete, **results}
+               "indenter_touch_z_mm": 1.0, "damaged_threshold": 0.01, "complete": complete,
+               "swelling": {"collagen_max_damage": 0.02, "matrix_max_damage": 0.0}, **results}
     (directory / "summary.json").write_text(json.dumps(summary))
 
 
@@ -83,13 +84,14 @@ def test_table_of_a_complete_run(tmp_path):
     assert row["wall_time_s"] == 12.5
     assert row["surface_travel_on_axis_mm"] == pytest.approx(0.98 * depth)  # touch z - last surface z
     assert row["paper_collagen_max_damage_pct"] == ""  # the paper gives no number at 60 mm/min
+    assert row["swelling_collagen_max_damage_pct"] == pytest.approx(2.0)
 
     sr.write_csv([row], tmp_path / "table.csv")
     (written,) = list(csv.DictReader(open(tmp_path / "table.csv")))
     assert float(written["collagen_onset_compression_pct"]) == pytest.approx(10.0)
     assert written["collagen_onset_depth_pct"] == ""
     markdown = sr.markdown_table([row]).splitlines()
-    assert len(markdown) == 3 and markdown[2].startswith("| 60 | complete | 31.6 |")
+    assert len(markdown) == 3 and markdown[2].startswith("| 60 | complete | 2.0 | 31.6 |")
 
 
 def test_onset_depth_when_damage_starts_on_the_axis(tmp_path):

@@ -69,6 +69,11 @@ class OsmoticSolid(SolidModel):
     def set_osmotic_loading(self, fraction: float) -> None:
         """Scale the fixed charges by fraction in [0, 1] (0: no osmotic pressure)."""
 
+    def at_swollen_state(self, F):
+        """Called by free swelling at equilibrium (F: the swollen state, UFL), e.g. for internal
+        variables that are measured from the swollen state; returns what is worth reporting."""
+        return None
+
 
 class PermeabilityModel(ABC):
     """Isotropic permeability k in mm^4/(N s), relating the relative fluid flux to grad p in the

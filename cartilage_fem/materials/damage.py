@@ -32,9 +32,10 @@ from dolfinx import fem
 
 from cartilage_fem.errors import DamageIncrementError, InputError
 from cartilage_fem.kinematics import right_cauchy_green
+from cartilage_fem.materials.fibril import fibre_log_strain, fibre_stretch
 from cartilage_fem.nonlocal_averaging import NonlocalAverage, point_volumes
 from cartilage_fem.parallel import global_max, global_sum
-from cartilage_fem.quadrature import quadrature_space
+from cartilage_fem.quadrature import interpolate_expression, quadrature_space
 
 
 def damage_from_history(kappa, onset, failure):
@@ -80,6 +81,9 @@ def collagen_damage(fibre_damage, primary_to_secondary):
     return (C * (D[0] + D[1]) + sum(D[2:])) / (2 * C + len(D) - 2)
 
 
+STRAIN_REFERENCES = ("reference", "swollen")
+
+
 @dataclass(frozen=True)
 class DamageParameters:
     """Eq. 11 thresholds, the non-local length l (mm; None = local damage), the kernel cutoff in
@@ -101,8 +105,14 @@ class DamageParameters:
     # operator's nonzeros scale with the square of the point density); the stress then sees the
     # damage averaged over each cell.
     quadrature_degree: int | None = None
+    # [choice] What the damage strains are measured from: "reference", the stress-free mesh, or
+    # "swollen", the free-swollen equilibrium (fibres ln(|F a0| / |F_sw a0|), matrix Hencky
+    # strains of F F_sw^-1). docs/model.md §9.1; docs/validation.md measures the effect.
+    strain_reference: str = "reference"
 
     def __post_init__(self):
+        if self.strain_reference not in STRAIN_REFERENCES:
+            raise InputError(f"strain_reference must be one of {STRAIN_REFERENCES}, got {self.strain_reference!r}")
         if not 0 < self.fibre_onset < self.fibre_failure or not 0 < self.matrix_onset < self.matrix_failure:
             raise InputError(f"damage needs 0 < onset < failure strain for fibres and matrix, got {self}")
         if self.length is not None and not self.length > 0:
@@ -141,6 +151,10 @@ class Damage:
         self.matrix_strain = fem.Function(self._scalar, name="matrix_deviatoric_strain")
         self._trial_matrix_strain = None
         self.point_volumes = point_volumes(self._scalar)  # owned points
+        self.F_sw = None  # the free-swollen deformation gradient, with strain_reference "swollen"
+        if self.parameters.strain_reference == "swollen":
+            self.F_sw = fem.Function(quadrature_space(msh, quadrature_degree, (3, 3)), name="swollen_F")
+            self.F_sw.x.array.reshape(-1, 9)[:] = np.eye(3).ravel()
         self.averaging = None
         if self.parameters.length is not None:
             self.averaging = NonlocalAverage(self._scalar, self.parameters.length, self.parameters.cutoff)
@@ -166,16 +180,38 @@ class Damage:
     def internal_state(self) -> tuple:
         """The Functions that carry the damage state from step to step."""
         return (self.kappa, self.D, self.matrix_strain) + \
-            (() if self._in_form is self.D else (self._in_form,))
+            (() if self._in_form is self.D else (self._in_form,)) + (() if self.F_sw is None else (self.F_sw,))
 
     # -- staggered update ----------------------------------------------------------------------
-    def strain_expression(self, F, fibre_strains):
-        """UFL: the local strains that drive damage: fibre log strains, then the 6 entries of C
-        (the matrix's principal log strains come from its eigenvalues, in numpy)."""
-        C = right_cauchy_green(F)
+    def strain_expression(self, F, directions):
+        """The local strains that drive damage, compiled at the damage points: the log strain of
+        each fibre (unit reference directions a0), then the 6 entries of the right Cauchy-Green
+        tensor (the matrix's principal log strains come from its eigenvalues, in numpy).
+
+        Measured from the strain reference: from the stress-free mesh, ln|F a0| and C = F^T F;
+        from the swollen state F_sw, ln(|F a0| / |F_sw a0|) and C of F F_sw^-1."""
+        if self.F_sw is None:
+            fibres = [fibre_log_strain(F, a0) for a0 in directions]
+            C = right_cauchy_green(F)
+        else:
+            fibres = [ufl.ln(fibre_stretch(F, a0) / fibre_stretch(self.F_sw, a0)) for a0 in directions]
+            C = right_cauchy_green(F * ufl.inv(self.F_sw))
         entries = [C[0, 0], C[1, 1], C[2, 2], C[0, 1], C[0, 2], C[1, 2]]
         points = self.Q.element.interpolation_points
-        return fem.Expression(ufl.as_vector(list(fibre_strains) + entries), points)
+        return fem.Expression(ufl.as_vector(fibres + entries), points)
+
+    def at_swollen_state(self, F, strain_expression) -> dict:
+        """Called once the tissue is at its free-swollen equilibrium F (the pre-step's end).
+
+        With strain_reference "swollen" this state becomes the damage strains' reference, so
+        that they start from zero. With "reference" the damage the swollen state already causes
+        is applied now, in the pre-step, without the step-increment limit (it is not part of the
+        first load step). Returns the damage summary of the swollen state (summary())."""
+        if self.F_sw is not None:
+            interpolate_expression(self.F_sw, F)
+        self.trial_update(strain_expression)
+        self.accept()
+        return self.summary()
 
     def local_strains(self, strain_expression) -> np.ndarray:
         """(points, n) array: fibre log strains and the matrix deviatoric strain (Eq. 12)."""

@@ -154,10 +154,18 @@ class FRPVESMaterial(OsmoticSolid):
         error = self.matrix.step_error(F)
         if error is not None or self.damage is None:
             return error
-        if self._damage_strains is None:
-            self._damage_strains = self.damage.strain_expression(
-                F, self.fibre_strains(F) if self.num_fibres else [])
-        return self.damage.step_error(self._damage_strains)
+        return self.damage.step_error(self._damage_strain_expression(F))
+
+    def _damage_strain_expression(self, F):
+        if self._damage_strains is None:  # compiled once
+            directions = self.reference_directions() if self.num_fibres else []
+            self._damage_strains = self.damage.strain_expression(F, directions)
+        return self._damage_strains
+
+    def at_swollen_state(self, F) -> dict | None:
+        """Free swelling has reached equilibrium at F: the damage model's swollen-state step
+        (Damage.at_swollen_state); returns its damage summary (None without damage)."""
+        return None if self.damage is None else self.damage.at_swollen_state(F, self._damage_strain_expression(F))
 
     def commit_step(self, F) -> None:
         self.matrix.commit_step(F)

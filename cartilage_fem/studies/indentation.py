@@ -202,8 +202,13 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     problem = setup.problem
     logger.info("indentation at %g mm/min: %d cells on %d rank(s); free swelling", study.rate,
                 problem.domain.mesh.topology.index_map(3).size_global, comm.size)
-    swell_to_equilibrium(problem, setup.swelling_conditions, tolerance=1e-6)  # swell
+    swollen = swell_to_equilibrium(problem, setup.swelling_conditions, tolerance=1e-6)  # swell
     touch = np.array([0.0, 0.0, study.thickness + surface_displacement_on_axis(problem, study)[2]])
+    # the damage of the swollen state (none with strain_reference "swollen"), under the indenter
+    swelling_damage = problem.solid.damage.summary(region=under_indenter(study))
+    logger.info("  swollen: J in [%.4f, %.4f]; max D_c %.3f, max D_m %.3f under the indenter",
+                *swollen.volume_ratio_range, swelling_damage["collagen_max_damage"],
+                swelling_damage["matrix_max_damage"])
     problem.contacts[0].set_origin(touch)
     problem.contacts[0].engage(True)
     problem.set_time(0.0, 1.0)
@@ -218,7 +223,8 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
     summary = {"study": asdict(study), "output_times_s": study.output_times, "indenter_touch_z_mm": touch[2],
-               "damaged_threshold": study.damage.damaged_threshold, "ranks": comm.size, "complete": False}
+               "damaged_threshold": study.damage.damaged_threshold, "ranks": comm.size,
+               "swelling": {"volume_ratio_range": swollen.volume_ratio_range, **swelling_damage}, "complete": False}
     write_json(summary_file, summary, comm)
 
     recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored)
@@ -235,6 +241,11 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
                    **{k: last[k] for k in HISTORY_COLUMNS if k != "newton_iterations"})
     write_json(summary_file, summary, comm)
     return summary
+
+
+def under_indenter(study: IndentationStudy):
+    """The region the damage scalars are reported over: reference radius <= the indenter's."""
+    return lambda x: np.hypot(x[0], x[1]) <= study.indenter_radius
 
 
 def surface_displacement_on_axis(problem, study: IndentationStudy) -> np.ndarray:
@@ -272,9 +283,6 @@ class StepRecorder:
         self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.indenter_radius  # owned points
         self._axis_heights = points[self._on_axis, 2]
 
-    def _under_indenter(self, x):
-        return np.hypot(x[0], x[1]) <= self.study.indenter_radius
-
     def _depth_of_max_collagen_damage_on_axis(self) -> float:
         """Depth (fraction of the thickness) of the largest D_c within 0.1 radius of the axis."""
         D_c = self.damage.collagen_damage()[: self._on_axis.size][self._on_axis]
@@ -284,7 +292,7 @@ class StepRecorder:
 
     def __call__(self, info) -> None:
         self.newton_iterations += info.newton_iterations
-        summary = self.damage.summary(region=self._under_indenter)
+        summary = self.damage.summary(region=under_indenter(self.study))
         indentation = self.indenter.indentation(info.t)
         penetration = self.contact.penetration()  # at the face's displacement nodes
         surface_z = self.study.thickness + surface_displacement_on_axis(self.problem, self.study)[2]

@@ -205,6 +205,9 @@ def rate_row(run: RateRun) -> dict:
     row["compression_reached_pct"] = _pct(c[-1]) if c.size else None
     row["status"] = "complete" if run.complete else (
         f"incomplete ({row['compression_reached_pct']:.3g} %)" if c.size else "incomplete (no steps)")
+    swelling = run.summary.get("swelling", {})
+    row["swelling_collagen_max_damage_pct"] = _pct(swelling.get("collagen_max_damage"))
+    row["swelling_matrix_max_damage_pct"] = _pct(swelling.get("matrix_max_damage"))
     row["collagen_max_damage_pct"] = _pct(last.get("collagen_max_damage"))
     row["matrix_damaged_volume_pct"] = _pct(last.get("matrix_damaged_volume_fraction"))
     axis_depth = "depth_of_max_collagen_damage_on_axis"
@@ -236,6 +239,9 @@ def comparison_table(rate_dirs) -> list[dict]:
     "End" is the last accepted step: 30 % compression for a complete run, else the compression
     reached (`compression_reached_pct`, `complete` False, `status` "incomplete (... %)").
 
+    - swelling_collagen_max_damage_pct, swelling_matrix_max_damage_pct: max D_c and D_m over the
+      region at the free-swollen state, before the indenter touches (zero when the damage strains
+      are measured from the swollen state; summary.json's "swelling").
     - collagen_max_damage_pct: max over the region of the collagen damage D_c at the end, in %
       (Eq. 14: the mean of the nine fibres' damage, the two primary fibres weighted by C).
     - matrix_damaged_volume_pct: volume of the region with matrix damage D_m > 0.01 over the
@@ -268,6 +274,7 @@ def comparison_table(rate_dirs) -> list[dict]:
 TABLE_COLUMNS = (
     ("rate_mm_min", "rate (mm/min)", "{:g}"),
     ("status", "run", "{}"),
+    ("swelling_collagen_max_damage_pct", "max D_c after swelling (%)", "{:.1f}"),
     ("collagen_max_damage_pct", "max D_c at end (%)", "{:.1f}"),
     ("paper_collagen_max_damage_pct", "paper", "{}"),
     ("matrix_damaged_volume_pct", "D_m > 0.01 volume under indenter at end (%)", "{:.1f}"),
