@@ -23,9 +23,17 @@ from cartilage_fem.parallel import any_rank
 
 
 def refuse_unresumable(directory: str | Path, comm, outputs=()) -> None:
-    """Before any set-up: raise InputError (on every rank) if the checkpoint in directory exists
-    but cannot be resumed here: written on another number of ranks, or without the output files
-    (paths) whose rows and frames the resumed run continues."""
+    """Before any set-up, refuse a checkpoint in directory that exists but cannot be resumed here.
+
+    Args:
+        directory: the checkpoint's directory (nothing happens if it holds no meta.json).
+        comm: the run's communicator (collective).
+        outputs: the paths of the output files whose rows and frames the resumed run continues.
+
+    Raises:
+        InputError: on every rank, a checkpoint written on another number of ranks, or one whose
+            output files are missing.
+    """
     problem = None
     meta_file = Path(directory) / "meta.json"
     if comm.rank == 0 and meta_file.exists():
@@ -43,7 +51,12 @@ def refuse_unresumable(directory: str | Path, comm, outputs=()) -> None:
 
 
 class Checkpoint:
-    """The restart files of one run in a directory: save after an accepted step, load to resume."""
+    """The restart files of one run in a directory: save after an accepted step, load to resume.
+
+    Args:
+        directory: where the files go (created on the first save).
+        problem: the BiphasicProblem whose state is saved and loaded.
+    """
 
     def __init__(self, directory: str | Path, problem):
         self.directory = Path(directory)
@@ -63,7 +76,13 @@ class Checkpoint:
         return self._comm.bcast(self._meta_file.exists() if self._comm.rank == 0 else None)
 
     def save(self, t: float, dt: float, **counters) -> None:
-        """Write the problem's state at time t (s), the next step size dt and counters (collective)."""
+        """Write the problem's state at time t (s), the next step size dt and counters (collective).
+
+        Args:
+            t: the time of the accepted step (s).
+            dt: the step size to continue with (s).
+            **counters: JSON-writable numbers kept in meta.json (e.g. steps, newton_iterations).
+        """
         if self._comm.rank == 0:
             self.directory.mkdir(parents=True, exist_ok=True)
             if self._meta_file.exists():
@@ -81,7 +100,15 @@ class Checkpoint:
         self._comm.barrier()
 
     def load(self) -> dict:
-        """Put the saved state into the problem; returns the saved time, step size and counters."""
+        """Put the saved state into the problem; returns the saved time, step size and counters.
+
+        Returns:
+            The contents of meta.json, t (s), dt (s), ranks and the counters of save.
+
+        Raises:
+            InputError: a checkpoint written on another number of ranks, or arrays that do not
+                fit this problem (another mesh, discretisation or material).
+        """
         refuse_unresumable(self.directory, self._comm)
         meta = self._comm.bcast(json.loads(self._meta_file.read_text()) if self._comm.rank == 0 else None)
         with np.load(self._rank_file) as saved:

@@ -28,9 +28,21 @@ from cartilage_fem.parallel import any_rank, assemble_global_scalar, global_max
 
 @dataclass(frozen=True)
 class RigidSphereContact:
-    """boundary: the face that can touch; radius (mm); centre(t): the sphere's centre (mm) at
-    time t, relative to the contact term's origin (0 unless placed with
-    SphereContactTerm.set_origin, e.g. on the swollen surface); penalty: eps_N in MPa/mm."""
+    """A rigid sphere (an indenter) in frictionless contact with a face, by penalty.
+
+    Attributes:
+        boundary: the face that can touch (name or facet tag).
+        radius: R (mm).
+        centre: centre(t), the sphere's centre (mm) at time t (s), relative to the contact term's
+            origin (0 unless placed with SphereContactTerm.set_origin, e.g. on the swollen surface).
+        penalty: eps_N in MPa/mm.
+        augmentations: Uzawa updates per step (0: pure penalty).
+        penetration_tolerance: mm; augmenting stops below it.
+
+    Raises:
+        InputError: radius or penalty not > 0, augmentations < 0, penetration_tolerance not > 0,
+            or a centre(t) that does not return a 3-vector.
+    """
 
     boundary: str | int
     radius: float
@@ -50,39 +62,76 @@ class RigidSphereContact:
 
 
 def sphere_gap(x, centre, radius):
-    """``g = |x - c| - R``, and the unit normal of the sphere at the closest point, ``(x - c)/|x - c|``."""
+    """``g = |x - c| - R``, and the unit normal of the sphere at the closest point, ``(x - c)/|x - c|``.
+
+    Args:
+        x: the current position of the face's points (mm, UFL).
+        centre: c (mm).
+        radius: R (mm).
+
+    Returns:
+        The gap g (mm, negative in penetration) and the unit normal n_c, both UFL.
+    """
     d = x - centre
     distance = ufl.sqrt(ufl.dot(d, d))
     return distance - radius, d / distance
 
 
 def contact_pressure(gap, penalty, multiplier=0.0):
-    """p_c = <lambda - eps_N g>_+ (MPa); the pure penalty eps_N <-g>_+ for lambda = 0."""
+    """p_c = <lambda - eps_N g>_+ (MPa); the pure penalty eps_N <-g>_+ for lambda = 0.
+
+    Args:
+        gap: g (mm).
+        penalty: eps_N (MPa/mm).
+        multiplier: the augmented-Lagrangian multiplier lambda (MPa), 0 for pure penalty.
+
+    Returns:
+        p_c (MPa, >= 0), UFL.
+    """
     return ufl.max_value(multiplier - penalty * gap, 0.0)
 
 
 @dataclass(frozen=True)
 class DrainedOutsideContact:
-    """Free-draining (p = 0) where the face is out of contact with the sphere of `contact`, sealed
-    where it touches. The drained set is re-selected after each Newton solve and the step solved
-    again until it no longer changes (robust, where a smooth Robin-type switch leaked fluid at the
-    contact edge and a sharp one chattered)."""
+    """Free-draining (p = 0) where the face is out of contact with the sphere of `contact`, sealed where it touches.
+
+    The drained set is re-selected after each Newton solve and the step solved again until it no
+    longer changes (robust, where a smooth Robin-type switch leaked fluid at the contact edge and a
+    sharp one chattered).
+
+    Attributes:
+        contact: the RigidSphereContact whose face drains.
+        max_updates: the largest number of re-selections (and solves again) per step.
+    """
 
     contact: RigidSphereContact
     max_updates: int = 10
 
     @property
     def boundary(self):
+        """The contact's face."""
         return self.contact.boundary
 
 
 class SphereContactTerm:
-    """The weak-form term of one RigidSphereContact and what is reported about it each step."""
+    """The weak-form term of one RigidSphereContact and what is reported about it each step.
+
+    Args:
+        condition: the contact.
+        u: the displacement (UFL, of the problem's current iterate).
+        v: its test function.
+        ds: the face's measure.
+        msh: the mesh.
+        facets: the face's facets.
+        degree: the displacement's Lagrange degree (the nodes where penetration is reported and
+            the augmented-Lagrangian multiplier lives).
+
+    Attributes:
+        external_work: the form ∫ p_c n_c · v dA (reference area), subtracted in the residual.
+        multiplier: lambda (MPa) at the face's nodes, None for pure penalty.
+    """
 
     def __init__(self, condition: RigidSphereContact, u, v, ds, msh, facets, degree: int):
-        """u, v: the displacement and its test function; ds: the face's measure; facets: the
-        face's facets; degree: the displacement's (the nodes where penetration is reported and
-        the augmented-Lagrangian multiplier lives)."""
         self.condition = condition
         self.origin = fem.Constant(msh, np.zeros(3))
         self.engaged = fem.Constant(msh, 1.0)  # 0: the sphere is not there (e.g. while swelling)
@@ -108,26 +157,47 @@ class SphereContactTerm:
         self._comm = msh.comm
 
     def set_time(self, t: float) -> None:
+        """Move the sphere to centre(t).
+
+        Args:
+            t: time (s).
+        """
         self.centre.value[:] = self.condition.centre(t)
 
     def engage(self, engaged: bool) -> None:
-        """Switch the contact on (the default) or off (no contact pressure whatever the gap)."""
+        """Switch the contact on (the default) or off (no contact pressure whatever the gap).
+
+        Args:
+            engaged: True for on.
+        """
         self.engaged.value = 1.0 if engaged else 0.0
 
     def set_origin(self, point) -> None:
-        """Place the sphere: from now on its centre is point + centre(t) (mm), e.g. an indenter
-        that touches the free-swollen surface at t = 0."""
+        """Place the sphere: from now on its centre is point + centre(t) (mm).
+
+        E.g. an indenter that touches the free-swollen surface at t = 0.
+
+        Args:
+            point: the origin (mm), a 3-vector.
+        """
         self.origin.value[:] = np.asarray(point, dtype=float)
 
     def penetration(self) -> float:
-        """Largest penetration -g (mm, >= 0) at the face's nodes in the current state."""
+        """Largest penetration -g (mm, >= 0) at the face's nodes in the current state.
+
+        Returns:
+            The penetration (mm) over all ranks, 0 out of contact.
+        """
         self._gap.interpolate(self._gap_expression)
         return max(0.0, global_max(self._comm, -self._gap.x.array[self._face_dofs]))
 
     # -- augmented Lagrangian ----------------------------------------------------------------
     def augment(self) -> bool:
-        """One Uzawa update lambda <- <lambda - eps_N g>_+ if the penetration exceeds the
-        tolerance; True if it did (the step must then be solved again)."""
+        """One Uzawa update lambda <- <lambda - eps_N g>_+ if the penetration exceeds the tolerance.
+
+        Returns:
+            True if it did (the step must then be solved again).
+        """
         if self.penetration() <= self.condition.penetration_tolerance:
             return False
         updated = fem.Function(self.multiplier.function_space)
@@ -141,19 +211,34 @@ class SphereContactTerm:
         return () if self.multiplier is None else (self.multiplier, self._multiplier_n)
 
     def commit(self) -> None:
+        """Keep the multiplier of the converged step (nothing for pure penalty)."""
         if self.multiplier is not None:
             self._multiplier_n.x.array[:] = self.multiplier.x.array
 
     def restore(self) -> None:
+        """Back to the multiplier of the last committed step (nothing for pure penalty)."""
         if self.multiplier is not None:
             self.multiplier.x.array[:] = self._multiplier_n.x.array
 
     def gap_at(self, X: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """g at reference points X (n, 3) displaced by u (n, 3), with the sphere where it is now."""
+        """g at reference points X (n, 3) displaced by u (n, 3), with the sphere where it is now.
+
+        Args:
+            X: reference coordinates (mm), shape (n, 3).
+            u: their displacements (mm), shape (n, 3).
+
+        Returns:
+            g (mm), shape (n,).
+        """
         return np.linalg.norm(X + u - self.origin.value - self.centre.value, axis=1) - self.condition.radius
 
     def force(self) -> float:
-        """Axial force (N) the indenter exerts on the body (negative: pushing down)."""
+        """Axial force (N) the indenter exerts on the body (negative: pushing down).
+
+        Returns:
+            The z component (N) on the modelled face, summed over all ranks (a quarter model gives
+            a quarter of the full force).
+        """
         return assemble_global_scalar(self._force)
 
     def contact_area(self) -> float:
@@ -162,13 +247,26 @@ class SphereContactTerm:
 
 
 class ContactDrainage:
-    """The p = 0 condition of a DrainedOutsideContact: on the pressure dofs of the face that are
-    out of contact with the sphere of its contact term.
+    """The p = 0 condition of a DrainedOutsideContact.
 
+    On the pressure dofs of the face that are out of contact with the sphere of its contact term.
     The drained set is chosen from the gap at the pressure nodes (the displacement interpolated
     to the pressure's Lagrange degree, exact at the vertices). The problem that owns it asks for
     the new set after each Newton solve (`update`) and rebuilds its Dirichlet conditions from
     `bc` when the set has changed.
+
+    Args:
+        condition: the DrainedOutsideContact.
+        term: the SphereContactTerm of its contact.
+        W: the mixed u-p space.
+        facets: the face's facets.
+        displacement: the displacement sub-Function of the state.
+        pressure_degree: the pressure's Lagrange degree.
+
+    Attributes:
+        drained: one flag per pressure dof of the face on this rank, True where it drains.
+        owned: one flag per pressure dof of the face, True for the nodes this rank owns.
+        bc: the Dirichlet condition p = 0 on the drained dofs.
     """
 
     def __init__(self, condition: DrainedOutsideContact, term: "SphereContactTerm", W, facets,
@@ -199,15 +297,33 @@ class ContactDrainage:
         return self.term.gap_at(self._nodes, self._u1.x.array.reshape(-1, 3)[self._u_index])
 
     def pressure(self, state) -> np.ndarray:
-        """The fluid pressure (MPa) at the face's pressure nodes, from the mixed state Function."""
+        """The fluid pressure (MPa) at the face's pressure nodes, from the mixed state Function.
+
+        Args:
+            state: the mixed u-p Function (e.g. the problem's w).
+
+        Returns:
+            p (MPa), one value per pressure dof of the face on this rank.
+        """
         return state.x.array[self._w_dofs]
 
     def update(self) -> bool:
-        """Re-select the drained dofs from the current gap; True if the set changed (on any rank)."""
+        """Re-select the drained dofs from the current gap; True if the set changed (on any rank).
+
+        Returns:
+            Whether the drained set changed on any rank (collective).
+        """
         return self.select(self.gap() > 0.0)
 
     def select(self, drained: np.ndarray) -> bool:
-        """Drain exactly these of the face's pressure dofs; True if the set changed (on any rank)."""
+        """Drain exactly these of the face's pressure dofs; True if the set changed (on any rank).
+
+        Args:
+            drained: one flag per pressure dof of the face on this rank.
+
+        Returns:
+            Whether the drained set changed on any rank (collective).
+        """
         changed = any_rank(self._comm, bool(np.any(drained != self.drained)))
         if changed:
             self.drained = np.asarray(drained, dtype=bool)

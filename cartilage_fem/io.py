@@ -20,7 +20,17 @@ from cartilage_fem.errors import InputError
 
 
 class CellAverage:
-    """The cell means of a UFL scalar or vector expression, into a DG0 Function (L2 projection)."""
+    """The cell means of a UFL scalar or vector expression, into a DG0 Function (L2 projection).
+
+    Args:
+        expr: the UFL scalar or vector.
+        msh: the mesh.
+        name: the Function's name (in the output file).
+        quadrature_degree: the degree of the rule the means are integrated with.
+
+    Attributes:
+        function: the DG0 Function.
+    """
 
     def __init__(self, expr, msh, name: str, quadrature_degree: int):
         shape = expr.ufl_shape
@@ -34,6 +44,11 @@ class CellAverage:
         self._volumes = volumes.array.copy()
 
     def update(self) -> fem.Function:
+        """Recompute the means from the expression's current values.
+
+        Returns:
+            The DG0 Function.
+        """
         b = fem.assemble_vector(self._form)
         b.scatter_reverse(la.InsertMode.add)
         self.function.x.array[:] = b.array / self._volumes
@@ -42,11 +57,19 @@ class CellAverage:
 
 
 class XDMFSeries:
-    """u (P1 interpolation), p, and the material's output fields (cell averages) at chosen times
-    into one .xdmf/.h5 pair; static fields (e.g. fibre directions) once, at t = 0."""
+    """u (P1 interpolation), p, and the material's output fields (cell averages), into one .xdmf/.h5 pair.
+
+    At chosen times; static fields (e.g. fibre directions) once, with the first write. A context manager
+    (closes the file).
+
+    Args:
+        path: the file (the suffix becomes .xdmf; its directory is created).
+        problem: the BiphasicProblem whose state and solid.output_fields are written.
+        static_fields: Functions written once, with the first write.
+        append: continue an existing series (a resumed run): no mesh, no static fields.
+    """
 
     def __init__(self, path: str | Path, problem, static_fields=(), append: bool = False):
-        """append: continue an existing series (a resumed run): no mesh, no static fields."""
         self.path = Path(path).with_suffix(".xdmf")
         msh = problem.domain.mesh
         if msh.comm.rank == 0:
@@ -67,6 +90,11 @@ class XDMFSeries:
             self._file.write_mesh(msh)
 
     def write(self, t: float) -> None:
+        """Write the fields of the current state, and flush (readable while the run goes on).
+
+        Args:
+            t: the time stamp (s).
+        """
         self.u.interpolate(self._problem.displacement)
         self.p.interpolate(self._problem.pressure)
         self._file.write_function(self.u, t)
@@ -79,6 +107,7 @@ class XDMFSeries:
         self._file.flush()  # readable by ParaView while the run goes on
 
     def close(self) -> None:
+        """Close the file."""
         self._file.close()
 
     def __enter__(self):
@@ -89,8 +118,15 @@ class XDMFSeries:
 
 
 def write_json(path: str | Path, data, comm: MPI.Comm = MPI.COMM_WORLD) -> None:
-    """Write data as JSON on rank 0 of comm, atomically (a reader never sees half a file);
-    numpy numbers are written as floats."""
+    """Write data as JSON on rank 0 of comm, atomically (a reader never sees half a file).
+
+    Numpy numbers are written as floats.
+
+    Args:
+        path: the file (its directory is created).
+        data: what json can write, numpy numbers included.
+        comm: the communicator whose rank 0 writes.
+    """
     if comm.rank == 0:
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -100,12 +136,25 @@ def write_json(path: str | Path, data, comm: MPI.Comm = MPI.COMM_WORLD) -> None:
 
 
 class ScalarHistory:
-    """Per-step scalars appended to a CSV on rank 0 and flushed each row, so a stopped run keeps them."""
+    """Per-step scalars appended to a CSV on rank 0 and flushed each row, so a stopped run keeps them.
+
+    Args:
+        path: the CSV file (its directory is created).
+        columns: the column names, in order.
+        comm: the communicator whose rank 0 writes.
+        keep_until: (column, value): continue the existing file (a resumed run), keeping its
+            rows up to that value of that column and dropping any written after it.
+
+    Attributes:
+        rows: the rows so far (dicts), on every rank.
+
+    Raises:
+        InputError: with keep_until, a file with other columns (on every rank).
+        OSError: with keep_until, no file to continue (on every rank).
+    """
 
     def __init__(self, path: str | Path, columns: list[str], comm: MPI.Comm = MPI.COMM_WORLD,
                  keep_until: tuple[str, float] | None = None):
-        """keep_until=(column, value): continue the existing file (a resumed run), keeping its rows
-        up to that value of that column and dropping any written after it."""
         self.columns = list(columns)
         self.rows: list[dict] = []
         self._rank0 = comm.rank == 0
@@ -130,12 +179,18 @@ class ScalarHistory:
             self._fh.flush()
 
     def append(self, **row) -> None:
+        """Add a row and write it (rank 0), flushed.
+
+        Args:
+            **row: a value for each column.
+        """
         self.rows.append(row)
         if self._rank0:
             self._writer.writerow(row)
             self._fh.flush()
 
     def close(self) -> None:
+        """Close the file."""
         if self._rank0:
             self._fh.close()
 

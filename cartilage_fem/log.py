@@ -16,13 +16,19 @@ logging.getLogger(LOGGER_NAME).addHandler(logging.NullHandler())
 
 
 class RankFilter(logging.Filter):
-    """Passes records on rank 0 of comm only (all_ranks=False), or on every rank."""
+    """Passes records on rank 0 of comm only (all_ranks=False), or on every rank.
+
+    Args:
+        comm: the communicator whose rank decides.
+        all_ranks: pass records on every rank.
+    """
 
     def __init__(self, comm: MPI.Comm = MPI.COMM_WORLD, all_ranks: bool = False):
         super().__init__()
         self.rank, self.all_ranks = comm.rank, all_ranks
 
     def filter(self, record: logging.LogRecord) -> bool:
+        """Tag the record with its rank (record.rank, for the format); True to pass it."""
         record.rank = self.rank
         return self.all_ranks or self.rank == 0
 

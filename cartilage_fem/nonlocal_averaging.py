@@ -38,9 +38,24 @@ PAIRS_PER_CHUNK = 500_000
 class NonlocalAverage:
     """The Eq. 10 averaging operator on the points of the scalar quadrature space Q.
 
-    length: the non-local length l (mesh units); cutoff: the truncation radius in units of l.
     Fields to average live in Q or in a quadrature space of the same degree on the same mesh
     with a value shape (e.g. (9,) for the fibre strains): see apply and average.
+
+    Args:
+        Q: the scalar quadrature space whose points are averaged over.
+        length: the non-local length l (mesh units).
+        cutoff: the truncation radius in units of l.
+
+    Attributes:
+        matrix: the weights w_ij, a PETSc AIJ matrix (owned rows, global columns).
+        volumes: V_j of this rank's owned points.
+        normaliser: Σ_k α0 V_k of every owned point, the row's sum before normalisation.
+        radius: the truncation radius R = cutoff l (mesh units).
+        halo_size: points received from other ranks (this rank).
+
+    Raises:
+        InputError: a length or cutoff that is not positive and finite, or a Q that is not a
+            scalar quadrature space.
     """
 
     def __init__(self, Q: fem.FunctionSpace, length: float, cutoff: float = 3.0):
@@ -99,6 +114,14 @@ class NonlocalAverage:
         product on PETSc vectors wrapping the owned parts of their arrays; functions with a value
         shape (block size b) by one product of the matrix with the (points x b) block, every
         component averaged on its own. source and target may be the same Function.
+
+        Args:
+            source: the Function to average.
+            target: the Function that receives the average.
+
+        Raises:
+            InputError: a function not on the operator's points, or source and target of different
+                value shapes.
         """
         components = self.check_function(source)
         if self.check_function(target) != components:
@@ -119,9 +142,21 @@ class NonlocalAverage:
         target.x.scatter_forward()
 
     def average(self, values: np.ndarray) -> np.ndarray:
-        """The average of owned-point values, shape (owned points,) or (owned points, k): each
-        column is one field. A new array; k fields cost one pass over the matrix, not k, so the
-        damage driver can average all its strains at once."""
+        """The average of owned-point values, shape (owned points,) or (owned points, k).
+
+        Each column is one field. k fields cost one pass over the matrix, not k, so the damage
+        driver can average all its strains at once.
+
+        Args:
+            values: the values at this rank's owned points, shape (owned points,) or
+                (owned points, k).
+
+        Returns:
+            The averages, a new array of the same shape.
+
+        Raises:
+            InputError: values of another shape.
+        """
         values = np.asarray(values, dtype=PETSc.ScalarType)
         owned = self.space.dofmap.index_map.size_local
         if values.shape[:1] != (owned,) or values.ndim > 2:
@@ -147,9 +182,20 @@ class NonlocalAverage:
         return self._dense[components]
 
     def check_function(self, f: fem.Function) -> int:
-        """The block size of f, after checking that its points are Q's: the same mesh, element
-        points and owned-point count (quadrature dofmaps are cell-major, so the numbering is then
-        the same)."""
+        """The block size of f, after checking that its points are Q's.
+
+        The same mesh, element points and owned-point count (quadrature dofmaps are cell-major, so
+        the numbering is then the same).
+
+        Args:
+            f: a Function on a quadrature space.
+
+        Returns:
+            Its block size (components per point).
+
+        Raises:
+            InputError: f does not live on the operator's quadrature points.
+        """
         V, Q = f.function_space, self.space
         same_points = (V.mesh is Q.mesh and V.ufl_element().is_quadrature
                        and V.dofmap.index_map.size_local == Q.dofmap.index_map.size_local

@@ -11,50 +11,114 @@ from mpi4py import MPI
 
 
 def owned_values(function: fem.Function) -> np.ndarray:
-    """The entries of a Function's array that this rank owns (all components of its owned dofs)."""
+    """The entries of a Function's array that this rank owns (all components of its owned dofs).
+
+    Args:
+        function: a dolfinx Function.
+
+    Returns:
+        A view of the owned part of function.x.array.
+    """
     x = function.x
     return x.array[: x.index_map.size_local * x.block_size]
 
 
 def global_min(comm: MPI.Comm, values) -> float:
-    """min over every rank's values (+inf if all are empty); NaN propagates."""
+    """min over every rank's values (+inf if all are empty); NaN propagates.
+
+    Args:
+        comm: the communicator (collective).
+        values: this rank's values (owned entries only).
+
+    Returns:
+        The global minimum.
+    """
     values = np.asarray(values, dtype=float)
     return comm.allreduce(float(values.min()) if values.size else np.inf, op=MPI.MIN)
 
 
 def global_max(comm: MPI.Comm, values, empty: float = -np.inf) -> float:
-    """max over every rank's values (empty if all are empty)."""
+    """max over every rank's values (empty if all are empty).
+
+    Args:
+        comm: the communicator (collective).
+        values: this rank's values (owned entries only).
+        empty: the result when every rank's values are empty.
+
+    Returns:
+        The global maximum.
+    """
     values = np.asarray(values, dtype=float)
     return comm.allreduce(float(values.max()) if values.size else empty, op=MPI.MAX)
 
 
 def global_sum(comm: MPI.Comm, values) -> float:
-    """The sum of every rank's values."""
+    """The sum of every rank's values.
+
+    Args:
+        comm: the communicator (collective).
+        values: this rank's values (owned entries only).
+
+    Returns:
+        The global sum.
+    """
     return comm.allreduce(float(np.sum(values)), op=MPI.SUM)
 
 
 def global_range(comm: MPI.Comm, values) -> tuple[float, float]:
-    """(min, max) over every rank's values."""
+    """(min, max) over every rank's values.
+
+    Args:
+        comm: the communicator (collective).
+        values: this rank's values (owned entries only).
+
+    Returns:
+        (min, max), (+inf, -inf) if all are empty.
+    """
     return global_min(comm, values), global_max(comm, values)
 
 
 def function_range(function: fem.Function) -> tuple[float, float]:
-    """(min, max) of a Function's owned values on all ranks."""
+    """(min, max) of a Function's owned values on all ranks.
+
+    Args:
+        function: a dolfinx Function (collective over its mesh's communicator).
+
+    Returns:
+        (min, max) over all components.
+    """
     return global_range(function.function_space.mesh.comm, owned_values(function))
 
 
 def all_ranks(comm: MPI.Comm, flag: bool) -> bool:
-    """True if flag is True on every rank."""
+    """True if flag is True on every rank.
+
+    Args:
+        comm: the communicator (collective).
+        flag: this rank's flag.
+    """
     return comm.allreduce(bool(flag), op=MPI.LAND)
 
 
 def any_rank(comm: MPI.Comm, flag: bool) -> bool:
-    """True if flag is True on some rank."""
+    """True if flag is True on some rank.
+
+    Args:
+        comm: the communicator (collective).
+        flag: this rank's flag.
+    """
     return comm.allreduce(bool(flag), op=MPI.LOR)
 
 
 def assemble_global_scalar(form) -> float:
-    """A compiled scalar form assembled over the whole mesh (the sum of every rank's cells)."""
+    """A compiled scalar form assembled over the whole mesh (the sum of every rank's cells).
+
+    Args:
+        form: a compiled scalar form (fem.form), collective over its mesh's communicator.
+
+    Returns:
+        The value, the same on every rank.
+    """
     return form.mesh.comm.allreduce(fem.assemble_scalar(form), op=MPI.SUM)
 
 

@@ -36,6 +36,15 @@ class Discretisation:
     """Element degrees and the quadrature degree used for every integral.
 
     The quadrature degree is explicit because UFL's estimate for these exp/ln laws is enormous.
+
+    Attributes:
+        displacement_degree: the Lagrange degree of u (2: P2 / Q2, Taylor–Hood).
+        pressure_degree: the Lagrange degree of p (1: P1 / Q1).
+        quadrature_degree: the degree of the quadrature rule of every integral, and of the
+            materials' quadrature Functions.
+
+    Raises:
+        InputError: a degree below 1.
     """
 
     displacement_degree: int = 2
@@ -84,6 +93,32 @@ class BiphasicProblem:
 
     Time is advanced by a driver (see time_stepping): set_time(t, dt) → solve() → commit() or
     restore().
+
+    Args:
+        domain: the mesh and its named boundaries (mm).
+        solid: the effective stress law of the solid skeleton.
+        permeability: Darcy's k, in mm^4/(N s).
+        boundary_conditions: Displacement, Traction, NormalPressure, Drained, Sealed,
+            RigidSphereContact and DrainedOutsideContact conditions; faces without one are
+            traction-free and sealed.
+        discretisation: the element and quadrature degrees.
+        petsc_options: PETSc options over solver.DEFAULT_PETSC_OPTIONS (names without the
+            prefix); command-line options with the prefix win over both.
+        prefix: the PETSc options prefix of this problem.
+        jit_options: the kernels' compilation options (default solver.DEFAULT_JIT_OPTIONS).
+
+    Attributes:
+        w: the mixed state (u, p) of the current iterate (u in mm, p in MPa).
+        w_n: the state of the last converged step.
+        t: the time Constant (s).
+        dt: the time-step Constant (s).
+        deformation_gradient: F of the current iterate (UFL).
+        contacts: the SphereContactTerm of each RigidSphereContact.
+        newton: the NewtonSolver.
+
+    Raises:
+        InputError: a solid or permeability of the wrong kind, or a condition on an unknown
+            boundary.
     """
 
     def __init__(
@@ -204,8 +239,17 @@ class BiphasicProblem:
         return prescribed
 
     def use_conditions(self, conditions: Sequence) -> None:
-        """Replace the Dirichlet-type conditions (Displacement, Drained, Sealed) between steps,
-        e.g. free swelling before a platen touches. Tractions stay as built."""
+        """Replace the Dirichlet-type conditions (Displacement, Drained, Sealed) between steps.
+
+        E.g. free swelling before a platen touches. Tractions stay as built.
+
+        Args:
+            conditions: the new Displacement, Drained, Sealed and DrainedOutsideContact conditions.
+
+        Raises:
+            InputError: a condition on an unknown boundary, or a load (Traction, NormalPressure,
+                RigidSphereContact), which is fixed when the problem is built.
+        """
         conditions = tuple(conditions)
         for condition in conditions:
             self.domain.tag(condition.boundary)
@@ -224,14 +268,26 @@ class BiphasicProblem:
         self.dirichlet[:] = [p.bc for p in self._prescribed] + drainage
 
     def measure_displacements_from_current_state(self) -> None:
-        """From now on a prescribed displacement value(t) is added to the current displacement of
-        its dofs (e.g. platen motion measured from the free-swollen state)."""
+        """Measure the prescribed displacements from the current state.
+
+        From now on a prescribed displacement value(t) is added to the current displacement of
+        its dofs (e.g. platen motion measured from the free-swollen state); precisely,
+        u = u_now + value(t) - value(t_now), t_now the problem's time when called.
+        """
         for prescribed in self._prescribed:
             prescribed.rebase(self.w, float(self.t.value))
 
     # -- time stepping interface ------------------------------------------------------------
     def set_time(self, t: float, dt: float) -> None:
-        """Prepare the step from t - dt to t: time, step size and all time-dependent loads."""
+        """Prepare the step from t - dt to t: time, step size and all time-dependent loads.
+
+        Args:
+            t: the time at the end of the step (s).
+            dt: the step (s).
+
+        Raises:
+            InputError: dt <= 0.
+        """
         if not dt > 0:
             raise InputError(f"time step must be > 0, got {dt}")
         self.t.value = t
@@ -244,8 +300,14 @@ class BiphasicProblem:
             contact.set_time(t)
 
     def solve(self) -> NewtonResult:
-        """Newton; with contact-dependent drainage repeated until the drained set settles, and
-        with augmented-Lagrangian contact until the penetration is within its tolerance."""
+        """Newton, repeated for contact-dependent drainage and augmented-Lagrangian contact.
+
+        With contact-dependent drainage, repeated until the drained set settles; with
+        augmented-Lagrangian contact, until the penetration is within its tolerance.
+
+        Returns:
+            The NewtonResult of the step, iterations summed over the repeated solves.
+        """
         result = self._solve_with_drainage()
         augmented = [c for c in self.contacts if c.multiplier is not None]
         for _ in range(max((c.condition.augmentations for c in augmented), default=0)):
@@ -270,14 +332,22 @@ class BiphasicProblem:
             contact.restore()
 
     def commit(self) -> None:
-        """Accept the step: the converged state becomes the previous one."""
+        """Accept the step: the converged state becomes the previous one.
+
+        The solid's internal variables and the contact multipliers advance with it.
+        """
         self.solid.commit_step(self.deformation_gradient)
         self.w_n.x.array[:] = self.w.x.array
         for contact in self.contacts:
             contact.commit()
 
     def state_error(self) -> CompactionLimitError | None:
-        """The reason the current iterate is physically inadmissible (as an error), or None."""
+        """The reason the current iterate is physically inadmissible (as an error), or None.
+
+        Returns:
+            A CompactionLimitError (returned, not raised) where min(J - n_s0) <= 0 or NaN at the
+            quadrature points, else None; collective.
+        """
         if self._margin is None:
             return None
         msh = self.domain.mesh
@@ -290,14 +360,23 @@ class BiphasicProblem:
         return None
 
     def step_error(self):
-        """After convergence: the material's reason to repeat the step with a smaller dt, or None."""
+        """After convergence: the material's reason to repeat the step with a smaller dt, or None.
+
+        Returns:
+            An error (e.g. DamageIncrementError; returned, not raised), or None.
+        """
         return self.solid.step_error(self.deformation_gradient)
 
     # -- restart ----------------------------------------------------------------------------
     def state(self) -> dict[str, np.ndarray]:
-        """This rank's arrays of everything a converged step leaves behind: the state and its
-        previous value, the solid's internal variables, contact multipliers and the drained sets
-        of drainage that follows the contact (for restart files; local numbering)."""
+        """This rank's arrays of everything a converged step leaves behind (for restart files).
+
+        The state and its previous value, the solid's internal variables, contact multipliers and
+        the drained sets of drainage that follows the contact.
+
+        Returns:
+            A dict of name to array, in this rank's local numbering.
+        """
         functions = [self.w, self.w_n, *self.solid.internal_state(),
                      *(f for contact in self.contacts for f in contact.internal_state())]
         arrays = {f"f{i}": f.x.array.copy() for i, f in enumerate(functions)}
@@ -305,8 +384,12 @@ class BiphasicProblem:
         return arrays
 
     def load_state(self, arrays: dict) -> None:
-        """Put back what state() returned (same mesh, partition and model; sizes checked by the
-        caller with state_fits)."""
+        """Put back what state() returned.
+
+        Args:
+            arrays: the dict of state(), from the same mesh, partition and model (sizes checked
+                by the caller with state_fits).
+        """
         functions = [self.w, self.w_n, *self.solid.internal_state(),
                      *(f for contact in self.contacts for f in contact.internal_state())]
         for i, f in enumerate(functions):
@@ -316,7 +399,14 @@ class BiphasicProblem:
         self._rebuild_dirichlet()
 
     def state_fits(self, arrays) -> bool:
-        """Do arrays (e.g. from a restart file) have this rank's names and sizes of state()?"""
+        """Do arrays (e.g. from a restart file) have this rank's names and sizes of state()?
+
+        Args:
+            arrays: name to array.
+
+        Returns:
+            True if every name of state() is there with the same shape (this rank only).
+        """
         own = self.state()
         return set(own) <= set(arrays) and all(arrays[k].shape == v.shape for k, v in own.items())
 
@@ -326,6 +416,16 @@ class BiphasicProblem:
 
         Computed as the residual of the momentum balance tested with the face's nodal indicator
         (the variationally consistent reaction), which is exact for the discrete solution.
+
+        Args:
+            boundary: the face's name or facet tag.
+            component: 0, 1 or 2 (x, y, z).
+
+        Returns:
+            The force component (N), summed over all ranks.
+
+        Raises:
+            InputError: an unknown boundary.
         """
         key = (self.domain.tag(boundary), component)
         if key not in self._force_forms:
@@ -339,8 +439,10 @@ class BiphasicProblem:
 
     @property
     def displacement(self):
+        """u (mm), the displacement sub-Function of the state."""
         return self.w.sub(0)
 
     @property
     def pressure(self):
+        """p (MPa), the fluid pressure sub-Function of the state."""
         return self.w.sub(1)

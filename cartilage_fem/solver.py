@@ -42,11 +42,23 @@ DEFAULT_JIT_OPTIONS = {"cffi_extra_compile_args": ["-O3", "-march=native"], "tim
 
 
 def reused_factorisation_options(lag: int) -> dict:
-    """Factorise the Jacobian only every lag-th Newton iteration (and at the first of each solve)
-    and solve in between with GMRES preconditioned by the last factorisation, to 1e-10: within a
-    step the Jacobian changes little, so a few Krylov iterations replace a new LU. The Newton
-    iterates are those of exact solves to that tolerance. Meant for where the factorisation dominates
-    (on the 10k plug 2.9 s against 1.1 s for the Jacobian assembly); lag 1 is plain LU."""
+    """PETSc options that factorise the Jacobian only every lag-th Newton iteration.
+
+    Factorise every lag-th Newton iteration (and at the first of each solve) and solve in between
+    with GMRES preconditioned by the last factorisation, to 1e-10: within a step the Jacobian
+    changes little, so a few Krylov iterations replace a new LU. The Newton iterates are those of
+    exact solves to that tolerance. Meant for where the factorisation dominates (on the 10k plug
+    2.9 s against 1.1 s for the Jacobian assembly); lag 1 is plain LU.
+
+    Args:
+        lag: Newton iterations per LU factorisation, >= 1.
+
+    Returns:
+        The options to add to petsc_options (none for lag 1).
+
+    Raises:
+        InputError: lag < 1.
+    """
     if lag < 1:
         raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {lag}")
     if lag == 1:
@@ -60,12 +72,29 @@ _SNES_REASONS = {value: name for name, value in vars(PETSc.SNES.ConvergedReason)
 
 
 def snes_reason_name(reason: int) -> str:
-    """PETSc's name of a SNES converged reason, e.g. -6 -> "DIVERGED_LINE_SEARCH"."""
+    """PETSc's name of a SNES converged reason, e.g. -6 -> "DIVERGED_LINE_SEARCH".
+
+    Args:
+        reason: the SNES converged reason.
+
+    Returns:
+        The name followed by the number, e.g. "DIVERGED_LINE_SEARCH (-6)".
+    """
     return f"{_SNES_REASONS.get(reason, 'UNKNOWN')} ({reason})"
 
 
 @dataclass(frozen=True)
 class NewtonResult:
+    """The outcome of one Newton solve.
+
+    Attributes:
+        converged: SNES converged and the solution is finite on every rank.
+        iterations: the Newton iterations.
+        reason: the SNES converged reason (snes_reason_name names it).
+        residuals: ``||F||`` at each Newton iterate, starting with the initial guess.
+        limited: the step limiter shortened the last Newton step (see FractionToBoundary).
+    """
+
     converged: bool
     iterations: int
     reason: int
@@ -87,6 +116,20 @@ class FractionToBoundary:
     means nothing (J <= n_s0; on the 10k indentation the residual there was NaN at every dt).
     Near the solution the steps are small and lambda = 1: the limiter changes Newton's path, not
     the equations it solves.
+
+    Args:
+        margin: the UFL scalar that must stay positive (SolidModel.compaction_margin), a function
+            of w.
+        w: the state Function the margin depends on.
+        points: the reference points of the cells where the margin is checked (quadrature points).
+        fraction: the share of the current margin one Newton step may use, in (0, 1).
+        max_halvings: the most halvings of lambda in one step.
+
+    Attributes:
+        last_step: lambda of the most recent Newton step.
+
+    Raises:
+        InputError: a fraction outside (0, 1).
     """
 
     def __init__(self, margin, w: fem.Function, points: np.ndarray, fraction: float = 0.9,
@@ -110,7 +153,15 @@ class FractionToBoundary:
         return self._comm.allreduce(bool(np.all(values >= floor)), op=MPI.LAND)  # False for NaN
 
     def step_length(self, x, y) -> float:
-        """The largest lambda = 2^-k (k <= max_halvings) that keeps the rule (collective)."""
+        """The largest lambda = 2^-k (k <= max_halvings) that keeps the rule (collective).
+
+        Args:
+            x: the current iterate (PETSc Vec).
+            y: the Newton step (PETSc Vec); the next iterate is x - lambda y.
+
+        Returns:
+            lambda; 1 when x itself is already inadmissible (the caller's check reports it).
+        """
         current = self._margin_at(x, y, 0.0)
         if not self._admissible(current, 0.0):
             return 1.0  # x is already inadmissible: nothing to protect, the caller's check reports it
@@ -123,21 +174,45 @@ class FractionToBoundary:
         return step
 
     def __call__(self, x, y, *args) -> None:
-        """SNES line-search pre-check: shorten the step y in place."""
+        """SNES line-search pre-check: shorten the step y in place.
+
+        Args:
+            x: the current iterate (PETSc Vec).
+            y: the Newton step (PETSc Vec), scaled by lambda.
+            *args: the rest of SNES's pre-check arguments (unused).
+        """
         self.last_step = self.step_length(x, y)
         if self.last_step < 1.0:
             y.scale(self.last_step)
 
 
 def merged_options(prefix: str, user: dict | None) -> dict:
-    """Defaults, then the user's dict, minus anything already set on the command line."""
+    """Defaults, then the user's dict, minus anything already set on the command line.
+
+    Args:
+        prefix: the PETSc options prefix.
+        user: options over DEFAULT_PETSC_OPTIONS (names without the prefix), or None.
+
+    Returns:
+        The options to set (names without the prefix).
+    """
     options = {**DEFAULT_PETSC_OPTIONS, **(user or {})}
     db = PETSc.Options()
     return {k: v for k, v in options.items() if not db.hasName(f"{prefix}{k}")}
 
 
 class NewtonSolver:
-    """A dolfinx NonlinearProblem whose solve() reports convergence instead of failing silently."""
+    """A dolfinx NonlinearProblem whose solve() reports convergence instead of failing silently.
+
+    Args:
+        residual: the residual form (UFL).
+        w: the unknown Function.
+        bcs: the Dirichlet conditions, a list the caller may change in place between solves.
+        prefix: the PETSc options prefix.
+        petsc_options: options over DEFAULT_PETSC_OPTIONS (names without the prefix).
+        jit_options: the kernels' compilation options (default DEFAULT_JIT_OPTIONS).
+        step_limiter: a FractionToBoundary, the SNES line-search pre-check, or None.
+    """
 
     def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None,
                  step_limiter: FractionToBoundary | None = None):
@@ -211,6 +286,11 @@ class NewtonSolver:
             return False
 
     def solve(self) -> NewtonResult:
+        """Newton from the current w, which holds the last iterate afterwards.
+
+        Returns:
+            The NewtonResult; converged is False when SNES diverged or the iterate is not finite.
+        """
         if self.step_limiter is not None:
             self.step_limiter.last_step = 1.0
         db = PETSc.Options()

@@ -34,7 +34,14 @@ GIVEN_COMPOSITIONS = ("swollen", "reference")
 
 @dataclass(frozen=True)
 class SwellingResult:
-    """What the pre-step reached."""
+    """What the pre-step reached.
+
+    Attributes:
+        iterations: swelling / back-computation passes.
+        fluid_fraction_error: max ``|n_f(J) - n_f,eq|`` at the quadrature points (-).
+        volume_ratio_range: (min, max) of J in the swollen state (-).
+        solid_report: what the solid reports at the swollen state (e.g. its damage), or None.
+    """
 
     iterations: int  # swelling / back-computation passes
     fluid_fraction_error: float  # max |n_f(J) - n_f,eq| at the quadrature points
@@ -44,10 +51,21 @@ class SwellingResult:
 
 def solve_equilibrium(problem, *, load_steps: int = 4, equilibrium_dt: float = 1.0e7,
                       settling_steps: int = 2) -> None:
-    """Drained equilibrium of problem.solid (an OsmoticSolid) with the fixed charges ramped from
-    0 to 1 in load_steps (halved on failure), then settling_steps more long steps at full load:
-    each divides what is left of the fluid pressure by ~ dt k / L^2, so that the state is the
-    equilibrium to roundoff."""
+    """Drained equilibrium of problem.solid (an OsmoticSolid), the fixed charges ramped from 0 to 1.
+
+    The charges rise in load_steps (halved on failure), then settling_steps more long steps at
+    full load follow: each divides what is left of the fluid pressure by ~ dt k H_A / L^2, so that the
+    state is the equilibrium to roundoff.
+
+    Args:
+        problem: a BiphasicProblem whose solid is an OsmoticSolid, with a drained face.
+        load_steps: equal increments of the fixed charges from 0 to 1.
+        equilibrium_dt: the backward-Euler step of each load level (s).
+        settling_steps: further steps at full load.
+
+    Raises:
+        ConvergenceError: a load increment fails even below 0.1 % of the fixed charges.
+    """
     loads = list(np.linspace(0.0, 1.0, load_steps + 1)[1:]) + [1.0] * settling_steps
     done = 0.0
     while loads:
@@ -83,7 +101,14 @@ def swell_to_equilibrium(problem, conditions=None, *, given_composition: str = "
         max_iterations: swelling / back-computation passes at most.
 
     Returns:
-        The passes made, the fluid-fraction error and the range of J of the swollen state.
+        The passes made, the fluid-fraction error and the range of J of the swollen state, and
+        what the solid reports there (SwellingResult).
+
+    Raises:
+        InputError: a solid without fixed charges (not an OsmoticSolid), an unknown
+            given_composition, or no drained face while swelling.
+        ConvergenceError: free swelling did not converge, or the back-computation did not within
+            max_iterations passes.
     """
     solid = problem.solid
     if not isinstance(solid, OsmoticSolid):

@@ -20,7 +20,20 @@ logger = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class TimeStepping:
-    """Step-size control. Times in s."""
+    """Step-size control. Times in s.
+
+    Attributes:
+        dt_initial: the first step (s).
+        dt_min: the smallest step (s); when a failed step's cut-back would fall below it, the run
+            ends with the failure's error.
+        dt_max: the largest step (s), a number or f(t) like FEBio's dtmax curve.
+        growth: ``dt *= growth`` after a step that took <= easy_iterations Newton iterations.
+        easy_iterations: see growth.
+        cutback: ``dt *= cutback`` after a failure.
+
+    Raises:
+        InputError: steps not > 0, dt_min > dt_initial, growth < 1 or cutback outside (0, 1).
+    """
 
     dt_initial: float
     dt_min: float = 1.0e-8
@@ -38,11 +51,26 @@ class TimeStepping:
             raise InputError("need growth >= 1 and 0 < cutback < 1")
 
     def max_step(self, t: float) -> float:
+        """dt_max at time t (s)."""
         return float(self.dt_max(t) if callable(self.dt_max) else self.dt_max)
 
 
 @dataclass(frozen=True)
 class StepInfo:
+    """What run() reports of one accepted step.
+
+    Attributes:
+        step: the step's number in this call of run(), from 1.
+        t: the time at its end (s).
+        dt: its size (s).
+        newton_iterations: the Newton iterations of the accepted solve.
+        cutbacks: failed attempts before it.
+        is_output_time: t is an output time (or t_end), hit exactly.
+        wall_time: s since run() started.
+        residuals: ``||F||`` at each Newton iterate of the accepted solve.
+        next_dt: the step the stepper tries next (s; before limits and output times): for restarts.
+    """
+
     step: int
     t: float
     dt: float
@@ -85,6 +113,7 @@ def run(
     Raises:
         ConvergenceError: a step failed even at dt_min (after restoring the last converged state);
             CompactionLimitError when the load asks for J <= n_s0, which no finite stress reaches.
+        InputError: t_end <= t_start.
     """
     if not t_end > t_start:
         raise InputError(f"end time ({t_end}) must exceed start time ({t_start})")

@@ -13,7 +13,17 @@ from cartilage_fem.errors import InputError
 
 @dataclass
 class Domain:
-    """A mesh, its facet tags and the names of the tags (e.g. {"top": 6})."""
+    """A mesh, its facet tags and the names of the tags (e.g. {"top": 6}).
+
+    Attributes:
+        mesh: the 3-D dolfinx mesh (tetrahedra or hexahedra; lengths in mm).
+        facet_tags: the MeshTags of the boundary facets.
+        boundaries: boundary name to facet tag.
+        cell_tags: the MeshTags of the cells, or None.
+
+    Raises:
+        InputError: a mesh that fails check_mesh.
+    """
 
     mesh: mesh.Mesh
     facet_tags: mesh.MeshTags
@@ -24,7 +34,17 @@ class Domain:
         check_mesh(self.mesh)
 
     def tag(self, name_or_tag: str | int) -> int:
-        """The integer facet tag for a boundary name or tag; InputError if no facet carries it."""
+        """The integer facet tag for a boundary name or tag; InputError if no facet carries it.
+
+        Args:
+            name_or_tag: a name of boundaries, or a facet tag.
+
+        Returns:
+            The facet tag.
+
+        Raises:
+            InputError: an unknown name, or a tag on no facet of the mesh (on any rank).
+        """
         if isinstance(name_or_tag, str):
             if name_or_tag not in self.boundaries:
                 raise InputError(
@@ -41,12 +61,24 @@ class Domain:
         return tag
 
     def present_tags(self) -> set[int]:
-        """Facet tag values used on any rank."""
+        """Facet tag values used on any rank (collective).
+
+        Returns:
+            The set of tag values.
+        """
         comm = self.mesh.comm
         local = set(int(v) for v in np.unique(self.facet_tags.values))
         return set().union(*comm.allgather(local))
 
     def facets(self, tag: int) -> np.ndarray:
+        """The facets carrying a tag.
+
+        Args:
+            tag: an integer facet tag (see tag for names).
+
+        Returns:
+            The local indices of this rank's facets with that tag.
+        """
         return self.facet_tags.find(tag)
 
 
@@ -60,7 +92,20 @@ def create_box(
     cells: tuple[int, int, int],
     cell_type: str = "tetrahedron",
 ) -> Domain:
-    """Box [0, Lx] x [0, Ly] x [0, Lz] (mm), z up, with faces tagged as in BOX_FACES."""
+    """Box [0, Lx] x [0, Ly] x [0, Lz] (mm), z up, with faces tagged as in BOX_FACES.
+
+    Args:
+        comm: the communicator to distribute the mesh over.
+        extent: (Lx, Ly, Lz) in mm.
+        cells: the number of cells along x, y and z.
+        cell_type: "tetrahedron" or "hexahedron".
+
+    Returns:
+        A Domain whose boundaries are BOX_FACES (x0, x1, y0, y1, bottom, top).
+
+    Raises:
+        InputError: an extent or cell count that is not three positive values, or another cell type.
+    """
     if len(extent) != 3 or min(extent) <= 0:
         raise InputError(f"box extent must be three positive lengths, got {extent}")
     if len(cells) != 3 or min(cells) < 1:
@@ -88,7 +133,18 @@ def create_box(
 def read_gmsh(path: str | Path, comm: MPI.Comm = MPI.COMM_WORLD, boundaries=None) -> Domain:
     """Read a .msh file with physical groups on facets (and optionally cells).
 
-    boundaries: names for the facet tags; by default the file's physical group names.
+    Args:
+        path: the .msh file (read on rank 0).
+        comm: the communicator to distribute the mesh over.
+        boundaries: names for the facet tags (name to tag); by default the file's physical group
+            names.
+
+    Returns:
+        A Domain with the file's facet tags and cell tags.
+
+    Raises:
+        InputError: on every rank, a file that does not exist, cannot be read, or lacks a physical
+            group of 3-D cells or of facets; or a mesh that fails check_mesh.
     """
     from dolfinx.io import gmsh as gmshio
 
@@ -133,6 +189,13 @@ def check_mesh(msh: mesh.Mesh) -> None:
     on its own is not an error; a cell is *inverted* when det J changes sign inside it (a tangled
     hexahedron) or vanishes (a flattened cell), since then the map to the reference cell is not
     one-to-one. det J is checked at the cell's vertices, where these defects show.
+
+    Args:
+        msh: the mesh.
+
+    Raises:
+        InputError: a mesh that is not 3-D, cells that are neither tetrahedra nor hexahedra, or
+            inverted or degenerate cells (counted over all ranks).
     """
     tdim, gdim = msh.topology.dim, msh.geometry.dim
     if tdim != 3 or gdim != 3:

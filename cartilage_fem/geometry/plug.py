@@ -86,7 +86,19 @@ LEVEL_TARGETS = {"coarse": 1500, "5k": 5000, "10k": 10000, "20k": 20000}
 
 @dataclass(frozen=True)
 class PlugParameters:
-    """Resolved, checked parameters of a quarter-plug mesh (mm)."""
+    """Resolved, checked parameters of a quarter-plug mesh (mm).
+
+    Attributes:
+        radius: the plug's radius (mm).
+        thickness: the plug's thickness (mm).
+        cell_type: "tetrahedron" or "hexahedron".
+        fine_size: the mean edge length under the indenter (mm).
+        coarse_size: the upper bound of the element size far away (mm).
+        refine_radius: the refinement region's radius about the axis (mm).
+        refine_depth: its depth below the top (mm).
+        size_gradient: the relative change of the size from one element to the next (-).
+        level: the refinement level the sizes came from (LEVELS), or None.
+    """
 
     radius: float
     thickness: float
@@ -111,8 +123,28 @@ def plug_parameters(
     coarse_size: float | None = None,
     size_gradient: float = SIZE_GRADIENT,
 ) -> PlugParameters:
-    """The parameters of a level (LEVELS), with explicit sizes overriding the level's; InputError
-    for anything that cannot make a mesh. level=None: fine_size and coarse_size must be given."""
+    """The parameters of a level (LEVELS), with explicit sizes overriding the level's.
+
+    Args:
+        level: a key of LEVELS ("coarse", "5k", "10k", "20k"); None: fine_size and coarse_size
+            must be given.
+        radius: the plug's radius (mm).
+        thickness: the plug's thickness (mm).
+        cell_type: "tetrahedron" or "hexahedron".
+        refine_radius: the refinement region's radius about the axis (mm).
+        refine_depth: the refinement region's depth below the top (mm).
+        fine_size: the mean edge length in the refinement region (mm), or None for the level's.
+        coarse_size: the upper bound of the element size (mm), or None for the level's.
+        size_gradient: the relative change of the size from one element to the next (-).
+
+    Returns:
+        The checked PlugParameters.
+
+    Raises:
+        InputError: anything that cannot make a mesh (an unknown level or cell type, sizes that
+            are not positive numbers, fine_size > coarse_size, a coarse_size too large for the
+            plug, or a refinement region larger than the plug).
+    """
     if cell_type not in CELL_TYPES:
         raise InputError(f"cell_type must be one of {CELL_TYPES}, got {cell_type!r}")
     if level is not None:
@@ -190,6 +222,10 @@ def quarter_plug(comm: MPI.Comm, level: str | None = "coarse", **sizes) -> Domai
 
     Returns:
         A Domain with the faces of QUARTER_CYLINDER_FACES and the cells tagged 1 ("cartilage").
+
+    Raises:
+        InputError: parameters that cannot make a mesh (plug_parameters).
+        RuntimeError: gmsh failed (raised on every rank).
     """
     p = plug_parameters(level, **sizes)
     on_rank0(comm, lambda: _build_model(p), "quarter-plug")
@@ -198,9 +234,23 @@ def quarter_plug(comm: MPI.Comm, level: str | None = "coarse", **sizes) -> Domai
 
 def write_quarter_plug(path: str | Path, level: str | None = "coarse", *,
                        comm: MPI.Comm = MPI.COMM_WORLD, **kwargs) -> Path:
-    """Write the quarter plug to a .msh file (rank 0 of comm), with its physical groups (facet
-    tags as in QUARTER_CYLINDER_FACES, cells "cartilage"), readable by
-    geometry.read_gmsh. kwargs: as for quarter_plug. Returns the path on every rank."""
+    """Write the quarter plug to a .msh file (rank 0 of comm), readable by geometry.read_gmsh.
+
+    With its physical groups: facet tags as in QUARTER_CYLINDER_FACES, cells "cartilage".
+
+    Args:
+        path: the file, ending in .msh (its directory is created).
+        level: a key of LEVELS, or None with fine_size and coarse_size given.
+        comm: the communicator whose rank 0 writes.
+        **kwargs: as for quarter_plug (mm).
+
+    Returns:
+        The path, on every rank.
+
+    Raises:
+        InputError: a path not ending in .msh, or parameters that cannot make a mesh.
+        RuntimeError: gmsh failed (raised on every rank).
+    """
     path = Path(path)
     if path.suffix != ".msh":
         raise InputError(f"the mesh file must end in .msh, got {path}")
@@ -220,7 +270,23 @@ def write_quarter_plug(path: str | Path, level: str | None = "coarse", *,
 
 @dataclass(frozen=True)
 class PlugStatistics:
-    """Cell counts and element sizes (edge lengths, mm) of a plug mesh, over all ranks."""
+    """Cell counts and element sizes (edge lengths, mm) of a plug mesh, over all ranks.
+
+    Attributes:
+        cell_type: the cells' type name.
+        num_cells: cells in the whole mesh.
+        num_vertices: vertices in the whole mesh.
+        volume: the mesh's volume (mm^3).
+        edge_min: the shortest edge of the whole mesh (mm).
+        edge_max: the longest edge of the whole mesh (mm).
+        region_cells: cells with all vertices in the refinement region.
+        region_edge_min: the shortest edge with both ends in the refinement region (mm).
+        region_edge_mean: the mean of those edges (mm).
+        region_edge_max: the longest of those edges (mm).
+        region_diameter_max: the largest cell diameter (longest vertex-vertex distance) there (mm).
+        refine_radius: the refinement region's radius about the axis (mm).
+        refine_depth: its depth below the top (mm).
+    """
 
     cell_type: str
     num_cells: int
@@ -237,11 +303,21 @@ class PlugStatistics:
     refine_depth: float
 
     def as_dict(self) -> dict:
+        """The fields as a dict."""
         return asdict(self)
 
     def summary(self, nonlocal_length: float | None = None) -> str:
-        """One line of text; with the damage model's non-local length l (mm), the mean edge
-        under the indenter also in units of l."""
+        """One line of text describing the mesh.
+
+        With the damage model's non-local length l (mm), the mean edge under the indenter also in
+        units of l.
+
+        Args:
+            nonlocal_length: l (mm), or None.
+
+        Returns:
+            The line.
+        """
         in_l = (f" = {self.region_edge_mean / nonlocal_length:.2f} l, l = {nonlocal_length} mm"
                 if nonlocal_length else "")
         return (f"{self.num_cells} {self.cell_type} cells, {self.num_vertices} vertices, "
@@ -254,8 +330,19 @@ class PlugStatistics:
 
 def plug_statistics(domain: Domain, refine_radius: float = REFINE_RADIUS,
                     refine_depth: float = REFINE_DEPTH) -> PlugStatistics:
-    """Cell count and element sizes, overall and in the refinement region r <= refine_radius,
-    z >= top - refine_depth (top: the largest z of the mesh). Collective over the mesh's comm."""
+    """Cell count and element sizes, overall and in the refinement region. Collective over the mesh's comm.
+
+    The refinement region is r <= refine_radius, z >= top - refine_depth (top: the largest z of
+    the mesh).
+
+    Args:
+        domain: the plug mesh (axis along z through the origin).
+        refine_radius: the region's radius (mm).
+        refine_depth: the region's depth below the top (mm).
+
+    Returns:
+        The PlugStatistics, the same on every rank.
+    """
     msh = domain.mesh
     comm = msh.comm
     tdim = msh.topology.dim

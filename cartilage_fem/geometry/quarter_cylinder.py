@@ -17,9 +17,20 @@ CELL_TAG = 1  # the physical group "cartilage"
 
 
 def add_quarter_cylinder(name: str, radius: float, height: float) -> None:
-    """Add the quarter cylinder to gmsh as a new model, with the cell group "cartilage" and the
-    facet groups of QUARTER_CYLINDER_FACES: bottom (z = 0), top (z = height), lateral
-    (r = radius), symmetry_x (x = 0), symmetry_y (y = 0). gmsh must be initialised."""
+    """Add the quarter cylinder to gmsh as a new model, with its cell and facet groups.
+
+    The cell group "cartilage" and the facet groups of QUARTER_CYLINDER_FACES: bottom (z = 0),
+    top (z = height), lateral (r = radius), symmetry_x (x = 0), symmetry_y (y = 0). gmsh must be
+    initialised.
+
+    Args:
+        name: the gmsh model's name.
+        radius: mm.
+        height: mm.
+
+    Raises:
+        RuntimeError: the intersection did not give one face of each name.
+    """
     gmsh.option.setNumber("General.Terminal", 0)
     gmsh.model.add(name)
     occ = gmsh.model.occ
@@ -49,8 +60,16 @@ def add_quarter_cylinder(name: str, radius: float, height: float) -> None:
 
 
 def on_rank0(comm: MPI.Comm, work, what: str) -> None:
-    """Run work() on rank 0 inside a gmsh session, left open for the caller to read or
-    distribute the model; a failure raises on every rank (naming what was being made)."""
+    """Run work() on rank 0 inside a gmsh session, left open for the caller to read or distribute the model.
+
+    Args:
+        comm: the communicator.
+        work: a function of no arguments that builds the model.
+        what: what is being made, for the error message.
+
+    Raises:
+        RuntimeError: work failed (raised on every rank, naming what was being made).
+    """
     error = None
     if comm.rank == 0:
         gmsh.initialize()
@@ -66,7 +85,15 @@ def on_rank0(comm: MPI.Comm, work, what: str) -> None:
 
 
 def distribute(comm: MPI.Comm, boundaries: dict) -> Domain:
-    """The current gmsh model (open on rank 0 after on_rank0) as a distributed Domain; closes gmsh."""
+    """The current gmsh model (open on rank 0 after on_rank0) as a distributed Domain; closes gmsh.
+
+    Args:
+        comm: the communicator to distribute the mesh over.
+        boundaries: boundary name to facet tag (e.g. QUARTER_CYLINDER_FACES).
+
+    Returns:
+        The Domain, with the model's facet and cell tags.
+    """
     try:
         data = gmshio.model_to_mesh(gmsh.model, comm, 0, gdim=3)
     finally:
@@ -85,6 +112,10 @@ def quarter_cylinder(comm: MPI.Comm, radius: float, height: float, element_size:
 
     Returns:
         A Domain with the faces of QUARTER_CYLINDER_FACES and the cell tag 1 ("cartilage").
+
+    Raises:
+        InputError: unless radius, height > 0 and 0 < element_size <= min(radius, height).
+        RuntimeError: gmsh failed (raised on every rank).
     """
     if not (radius > 0 and height > 0 and 0 < element_size <= min(radius, height)):
         raise InputError(f"need radius, height > 0 and 0 < element_size <= min(radius, height), "

@@ -11,8 +11,13 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True)
 class ModelContext:
-    """What the weak form shares with a law that has internal variables: the mesh, the time-step
-    Constant (the implicit update depends on it) and the quadrature degree of every integral."""
+    """What the weak form shares with a law that has internal variables.
+
+    Attributes:
+        mesh: the dolfinx mesh the internal variables live on.
+        dt: the time-step Constant (s) of the problem; the implicit update depends on it.
+        quadrature_degree: the quadrature degree of every integral of the weak form.
+    """
 
     mesh: object
     dt: object
@@ -23,35 +28,77 @@ class SolidModel(ABC):
     """Effective Cauchy stress of the solid skeleton as a UFL expression of F.
 
     Laws with internal variables (fibre dashpots, damage) keep them in quadrature Functions:
-    they list them in `internal_state()` so the time stepper can restore them after a failed
-    step, and update them in `commit_step()` once a step has converged.
+    they update them in `commit_step()` once a step has converged (a failed step never touches
+    them) and list them in `internal_state()` for restart files.
     """
 
     def bind(self, context: ModelContext) -> None:
-        """Called by the problem before cauchy_stress: create internal variables on the mesh."""
+        """Create the law's internal variables on the mesh; called by the problem before cauchy_stress.
+
+        Args:
+            context: the mesh, the time-step Constant and the quadrature degree of the weak form.
+        """
 
     @abstractmethod
     def cauchy_stress(self, F):
-        """sigma_eff(F) in MPa (N/mm^2)."""
+        """The effective Cauchy stress sigma_eff(F) of the solid skeleton.
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            sigma_eff in MPa (N/mm^2), a UFL 3 x 3 tensor.
+        """
 
     def compaction_margin(self, F):
-        """A UFL scalar that must stay > 0 for the law to be valid (e.g. J - n_s0), or None."""
+        """A UFL scalar that must stay > 0 for the law to be valid (e.g. J - n_s0), or None.
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            The margin as a UFL scalar, or None for a law without such a limit. The problem
+            shortens Newton steps to keep it positive (solver.FractionToBoundary) and rejects a
+            state where it is not (BiphasicProblem.state_error).
+        """
         return None
 
     def step_error(self, F):
-        """After a converged step: an error (e.g. DamageIncrementError) if the step must be repeated
-        with a smaller time step, else None."""
+        """After a converged step, the reason to repeat it with a smaller time step, or None.
+
+        Args:
+            F: the deformation gradient of the converged state (UFL).
+
+        Returns:
+            An error (e.g. DamageIncrementError), returned and not raised, if the step must be
+            repeated with a smaller time step, else None.
+        """
         return None
 
     def internal_state(self) -> tuple:
-        """Functions holding internal variables (none for an elastic law)."""
+        """Functions holding internal variables (none for an elastic law).
+
+        Returns:
+            A tuple of dolfinx Functions, saved and loaded by restart files (BiphasicProblem.state).
+        """
         return ()
 
     def commit_step(self, F) -> None:
-        """Advance internal variables to the converged state (nothing for an elastic law)."""
+        """Advance internal variables to the converged state (nothing for an elastic law).
+
+        Args:
+            F: the deformation gradient of the converged state (UFL).
+        """
 
     def output_fields(self, F) -> dict:
-        """Named UFL scalars or vectors worth writing each output step (e.g. osmotic pressure)."""
+        """Named UFL scalars or vectors worth writing each output step (e.g. osmotic pressure).
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            A dict of name to UFL expression; io.XDMFSeries writes their cell averages.
+        """
         return {}
 
 
@@ -61,24 +108,47 @@ class OsmoticSolid(SolidModel):
     Free swelling (swelling.swell_to_equilibrium) needs three things of it: a `composition` with
     the fluid fraction n_f0 and fixed charge density c_F0 as quadrature Functions (it may
     back-compute them), and a way to ramp the fixed charges up from zero.
+
+    Attributes:
+        composition: a materials.composition.Composition with n_f0 (-) and c_F0 (mEq/ml) at the
+            quadrature points.
     """
 
     composition: object  # materials.composition.Composition
 
     @abstractmethod
     def set_osmotic_loading(self, fraction: float) -> None:
-        """Scale the fixed charges by fraction in [0, 1] (0: no osmotic pressure)."""
+        """Scale the fixed charges by a fraction (0: no osmotic pressure).
+
+        Args:
+            fraction: the factor on c_F0, in [0, 1].
+        """
 
     def at_swollen_state(self, F):
-        """Called by free swelling at equilibrium (F: the swollen state, UFL), e.g. for internal
-        variables that are measured from the swollen state; returns what is worth reporting."""
+        """Called by free swelling at equilibrium, e.g. for internal variables measured from the swollen state.
+
+        Args:
+            F: the deformation gradient of the swollen state (UFL).
+
+        Returns:
+            What is worth reporting about the swollen state (SwellingResult.solid_report), or None.
+        """
         return None
 
 
 class PermeabilityModel(ABC):
-    """Isotropic permeability k in mm^4/(N s), relating the relative fluid flux to grad p in the
-    current configuration: w = -k grad_x p."""
+    """Isotropic permeability k in mm^4/(N s), relating the relative fluid flux to grad p.
+
+    In the current configuration: w = -k grad_x p.
+    """
 
     @abstractmethod
     def __call__(self, F):
-        """k(F) as a UFL scalar."""
+        """k(F) as a UFL scalar.
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            k in mm^4/(N s) (UFL scalar or number).
+        """

@@ -64,6 +64,9 @@ def deviatoric_strain(principal_strains):
 
     Args:
         principal_strains: principal (Hencky) strains e1, e2, e3 on the last axis.
+
+    Returns:
+        eps_dev (-), an array shaped like principal_strains without its last axis.
     """
     e1, e2, e3 = np.moveaxis(np.asarray(principal_strains, dtype=float), -1, 0)
     return np.sqrt((e1 - e2) ** 2 + (e1 - e3) ** 2 + (e2 - e3) ** 2) / 3.0
@@ -76,6 +79,9 @@ def collagen_damage(fibre_damage, primary_to_secondary):
         fibre_damage: the fibres' damage D1 ... Dn, primary fibres first: a sequence of numbers,
             arrays or UFL scalars.
         primary_to_secondary: C, the density ratio of a primary to a secondary fibre.
+
+    Returns:
+        D_c, of the kind of the entries of fibre_damage.
     """
     C, D = primary_to_secondary, list(fibre_damage)
     return (C * (D[0] + D[1]) + sum(D[2:])) / (2 * C + len(D) - 2)
@@ -86,9 +92,40 @@ STRAIN_REFERENCES = ("reference", "swollen")
 
 @dataclass(frozen=True)
 class DamageParameters:
-    """Eq. 11 thresholds, the non-local length l (mm; None = local damage), the kernel cutoff in
+    """The parameters of the damage model (Eqs. 10-14).
+
+    Eq. 11 thresholds, the non-local length l (mm; None = local damage), the kernel cutoff in
     units of l, the largest damage increment allowed in one step, and the damage level that counts
-    a point as damaged in the reported volume fractions."""
+    a point as damaged in the reported volume fractions.
+
+    Attributes:
+        fibre_onset: k0 of the fibres, the log strain where their damage starts (-).
+        fibre_failure: kc of the fibres, the log strain of complete damage (-).
+        matrix_onset: k0 of the matrix, in its deviatoric strain (Eq. 12, -).
+        matrix_failure: kc of the matrix (-).
+        length: the non-local length l of Eq. 10 (mm); None for local damage.
+        cutoff: the truncation radius of the averaging kernel, in units of l.
+        max_increment: the largest damage increment allowed anywhere in one step; a step that
+            exceeds it is repeated with a smaller time step.
+        snapback_time_step: s; at a time step below it the increment is capped at max_increment
+            instead (snap-back, module docstring).
+        damaged_threshold: the damage D above which a point counts as damaged in the reported
+            volume fractions.
+        max_degradation: the largest D the stress sees (module docstring).
+        quadrature_degree: the quadrature degree of the damage variables (None: the forms' own).
+            A lower rule keeps the averaging operator small (tetrahedra: 4 points at degree 2
+            against 14 at degree 4, and the operator's nonzeros scale with the square of the point
+            density); the stress then sees the damage averaged over each cell.
+        strain_reference: [choice] what the damage strains are measured from: "reference", the
+            stress-free mesh, or "swollen", the free-swollen equilibrium (fibres
+            ln(``|F a0|`` / ``|F_sw a0|``), matrix Hencky strains of F F_sw^-1). docs/model.md §9.1;
+            docs/validation.md measures the effect.
+
+    Raises:
+        InputError: an unknown strain_reference, thresholds not 0 < onset < failure, a length not
+            > 0, or cutoff, max_increment, damaged_threshold, snapback_time_step or
+            max_degradation out of range.
+    """
 
     fibre_onset: float = 0.06  # k0
     fibre_failure: float = 0.22  # kc
@@ -127,12 +164,39 @@ class Damage:
     """Damage state of n fibres and the matrix at the quadrature points of one mesh.
 
     Component k < n of the state vectors is fibre k + 1, component n the matrix.
+
+    Args:
+        parameters: the thresholds, non-local length and step control.
+
+    Attributes:
+        parameters: the DamageParameters.
+        D: damage of each constituent (n + 1 components per damage point, set by bind).
+        kappa: the history variables kappa_i and kappa_m (Eq. 12), likewise.
+        matrix_strain: the local Eq. 12 strain of the last accepted state (an output: what drives
+            D_m).
+        F_sw: the free-swollen deformation gradient, with strain_reference "swollen" (else None).
+        averaging: the Eq. 10 operator (NonlocalAverage), None for local damage.
     """
 
     def __init__(self, parameters: DamageParameters = DamageParameters()):
         self.parameters = parameters
 
     def bind(self, msh, form_degree: int, num_fibres: int, primary_to_secondary: float, dt=None):
+        """Create the damage state on the mesh (called by the material's bind).
+
+        Args:
+            msh: the mesh.
+            form_degree: the quadrature degree of the weak form; the damage variables use
+                parameters.quadrature_degree if given (at most this), else this one.
+            num_fibres: n, the number of fibres (0 for a fibre-free solid).
+            primary_to_secondary: C, the density ratio of a primary to a secondary fibre (-),
+                for D_c (Eq. 14).
+            dt: the problem's time-step Constant (s), read by step_error for the snap-back rule;
+                None: every step above max_increment is rejected.
+
+        Raises:
+            InputError: a damage quadrature degree above form_degree.
+        """
         self.num_fibres, self.C, self._dt = num_fibres, primary_to_secondary, dt
         n = num_fibres + 1
         quadrature_degree = self.parameters.quadrature_degree or form_degree
@@ -163,11 +227,22 @@ class Damage:
 
     # -- in the weak form ----------------------------------------------------------------------
     def fibre_integrity(self, i):
-        """1 - D_i of fibre i (Eq. 13), as used by the stress."""
+        """1 - D_i of fibre i (Eq. 13), as used by the stress.
+
+        Args:
+            i: the fibre's index from 0 (fibre i + 1; 0 and 1 are the primary fibres).
+
+        Returns:
+            1 - min(D_i, max_degradation) (-), UFL.
+        """
         return self._integrity(i)
 
     def matrix_integrity(self):
-        """1 - D_m (Eq. 13), as used by the stress."""
+        """1 - D_m (Eq. 13), as used by the stress.
+
+        Returns:
+            1 - min(D_m, max_degradation) (-), UFL.
+        """
         return self._integrity(self.num_fibres)
 
     def _integrity(self, k):
@@ -184,12 +259,23 @@ class Damage:
 
     # -- staggered update ----------------------------------------------------------------------
     def strain_expression(self, F, directions):
-        """The local strains that drive damage, compiled at the damage points: the log strain of
-        each fibre (unit reference directions a0), then the 6 entries of the right Cauchy-Green
-        tensor (the matrix's principal log strains come from its eigenvalues, in numpy).
+        """The local strains that drive damage, compiled at the damage points.
 
-        Measured from the strain reference: from the stress-free mesh, ln|F a0| and C = F^T F;
-        from the swollen state F_sw, ln(|F a0| / |F_sw a0|) and C of F F_sw^-1."""
+        The log strain of each fibre (unit reference directions a0), then the 6 entries of the
+        right Cauchy-Green tensor (the matrix's principal log strains come from its eigenvalues,
+        in numpy).
+
+        Measured from the strain reference: from the stress-free mesh, ln ``|F a0|`` and
+        C = F^T F; from the swollen state F_sw, ln(``|F a0|`` / ``|F_sw a0|``) and C of F F_sw^-1.
+
+        Args:
+            F: the deformation gradient (UFL).
+            directions: the fibres' unit reference directions a0 (UFL 3-vectors; none without
+                fibres).
+
+        Returns:
+            A fem.Expression of n + 6 values per damage point (for local_strains).
+        """
         if self.F_sw is None:
             fibres = [fibre_log_strain(F, a0) for a0 in directions]
             C = right_cauchy_green(F)
@@ -206,7 +292,15 @@ class Damage:
         With strain_reference "swollen" this state becomes the damage strains' reference, so
         that they start from zero. With "reference" the damage the swollen state already causes
         is applied now, in the pre-step, without the step-increment limit (it is not part of the
-        first load step). Returns the damage summary of the swollen state (summary())."""
+        first load step).
+
+        Args:
+            F: the deformation gradient of the swollen state (UFL).
+            strain_expression: the compiled strains of strain_expression().
+
+        Returns:
+            The damage summary of the swollen state (summary()).
+        """
         if self.F_sw is not None:
             interpolate_expression(self.F_sw, F)
         self.trial_update(strain_expression)
@@ -214,7 +308,15 @@ class Damage:
         return self.summary()
 
     def local_strains(self, strain_expression) -> np.ndarray:
-        """(points, n) array: fibre log strains and the matrix deviatoric strain (Eq. 12)."""
+        """(points, n) array: fibre log strains and the matrix deviatoric strain (Eq. 12).
+
+        Args:
+            strain_expression: the compiled strains of strain_expression().
+
+        Returns:
+            One row per local damage point (incl. ghost cells), the n fibres' log strains and
+            then the matrix's deviatoric strain (-).
+        """
         msh = self.Q.mesh
         num_cells = msh.topology.index_map(3).size_local + msh.topology.index_map(3).num_ghosts
         values = strain_expression.eval(msh, np.arange(num_cells, dtype=np.int32))
@@ -229,7 +331,15 @@ class Damage:
         return np.column_stack([values[:, : self.num_fibres], deviatoric_strain(principal)])
 
     def average(self, strains: np.ndarray) -> np.ndarray:
-        """Eq. 10 per column (or the strains themselves for local damage)."""
+        """Eq. 10 per column (or the strains themselves for local damage).
+
+        Args:
+            strains: the local strains of local_strains (one row per local point).
+
+        Returns:
+            The averaged strains, a new array of the same shape with the ghost rows updated (for
+            local damage, strains itself).
+        """
         if self.averaging is None:
             return strains
         self._work.x.array[:] = strains.ravel()
@@ -237,7 +347,14 @@ class Damage:
         return self._work.x.array.reshape(strains.shape).copy()
 
     def trial_update(self, strain_expression) -> float:
-        """Trial history and damage from the converged state; returns the largest damage increment."""
+        """Trial history and damage from the converged state; returns the largest damage increment.
+
+        Args:
+            strain_expression: the compiled strains of strain_expression().
+
+        Returns:
+            The largest increase of D over all points and ranks (-).
+        """
         n = self.num_fibres + 1
         local = self.local_strains(strain_expression)
         self._trial_matrix_strain = local[:, -1].copy()
@@ -249,9 +366,18 @@ class Damage:
         return global_max(self.Q.mesh.comm, self._trial_D[:owned] - self.D.x.array[:owned], empty=0.0)
 
     def step_error(self, strain_expression) -> DamageIncrementError | None:
-        """The trial update of a converged step; the error that rejects the step (damage grows
-        by more than max_increment somewhere, at a time step above snapback_time_step), or None.
-        Below snapback_time_step the increment is capped instead (module docstring)."""
+        """The trial update of a converged step, and the error that rejects the step, or None.
+
+        The step is rejected where damage grows by more than max_increment somewhere, at a time
+        step above snapback_time_step. Below snapback_time_step the increment is capped instead
+        (module docstring).
+
+        Args:
+            strain_expression: the compiled strains of strain_expression().
+
+        Returns:
+            A DamageIncrementError (returned, not raised), or None to accept the step.
+        """
         increment = self.trial_update(strain_expression)
         bound = self.parameters.max_increment
         if increment <= bound:
@@ -287,8 +413,19 @@ class Damage:
         return self.D.x.array.reshape(-1, self.num_fibres + 1)[:, -1]
 
     def summary(self, region=None) -> dict:
-        """Damaged volume fraction (D > threshold) and maximum, for collagen (Eq. 14) and matrix,
-        over the body or over the points whose reference coordinates satisfy region(x) (x: (3, n))."""
+        """Damaged volume fraction (D > threshold) and maximum, for collagen (Eq. 14) and matrix.
+
+        Over the body, or over the points whose reference coordinates satisfy region(x).
+
+        Args:
+            region: a function of the reference coordinates x, shape (3, n) in mm, returning a
+                boolean mask of the n points; None for the whole body.
+
+        Returns:
+            A dict with collagen_damaged_volume_fraction and collagen_max_damage (with fibres),
+            matrix_damaged_volume_fraction and matrix_max_damage; the fractions are of the
+            region's reference volume (damaged_threshold sets "damaged").
+        """
         owned = self._scalar.dofmap.index_map.size_local
         V = self.point_volumes[:owned]
         mask = np.ones(owned, dtype=bool)
@@ -307,8 +444,12 @@ class Damage:
         return result
 
     def output_fields(self) -> dict:
-        """UFL expressions for the output writer: D_c, D_m, the history variables and the local
-        matrix deviatoric strain (Eq. 12)."""
+        """UFL expressions for the output writer.
+
+        Returns:
+            A dict of name to UFL expression of D_c, D_m, the history variables and the local
+            matrix deviatoric strain (Eq. 12).
+        """
         n, D = self.num_fibres, self.D
         fields = {"matrix_damage": D[n], "kappa_matrix": self.kappa[n],
                   "matrix_deviatoric_strain": self.matrix_strain}

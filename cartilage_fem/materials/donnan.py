@@ -16,12 +16,33 @@ import ufl
 
 
 def donnan_osmotic_pressure(c_F, c_ext, RT, phi_int=1.0, phi_ext=1.0, activity_ratio=1.0):
-    """Eq. 7 (MPa for c in mEq/ml and RT in MPa per mEq/ml)."""
+    """Eq. 7 (MPa for c in mEq/ml and RT in MPa per mEq/ml).
+
+    Args:
+        c_F: the fixed charge density of the extrafibrillar fluid in the current state (mEq/ml).
+        c_ext: the bath's salt concentration (mEq/ml).
+        RT: R T (MPa per mEq/ml, FRPVESParameters.RT).
+        phi_int: the internal osmotic coefficient (-).
+        phi_ext: the external osmotic coefficient (-).
+        activity_ratio: gamma_ext / gamma_int (-).
+
+    Returns:
+        The osmotic pressure difference dpi (MPa).
+    """
     return phi_int * RT * (c_F**2 + 4.0 * activity_ratio**2 * c_ext**2) ** 0.5 - 2.0 * phi_ext * RT * c_ext
 
 
 def current_fixed_charge_density(J, c_F0, n_f0):
-    """c_F = c_F0 n_f0 / (n_f0 - 1 + J): the charges stay with the solid, the fluid volume changes."""
+    """c_F = c_F0 n_f0 / (n_f0 - 1 + J): the charges stay with the solid, the fluid volume changes.
+
+    Args:
+        J: the volume ratio (-).
+        c_F0: the fixed charge density in the reference state (mEq/ml).
+        n_f0: the fluid fraction in the reference state (-).
+
+    Returns:
+        c_F (mEq/ml).
+    """
     return c_F0 * n_f0 / (n_f0 - 1.0 + J)
 
 
@@ -36,7 +57,14 @@ FIXED_POINT_ITERATIONS = 12
 
 
 def mobile_ion_activity(c):
-    """gamma_MM(c): mean activity coefficient of NaCl at concentration c (mEq/ml)."""
+    """gamma_MM(c): mean activity coefficient of NaCl at concentration c (mEq/ml).
+
+    Args:
+        c: the salt concentration (mEq/ml).
+
+    Returns:
+        gamma_MM (-), A exp(-B c^n) + D with ACTIVITY_FIT.
+    """
     A, B, n, D = ACTIVITY_FIT
     return A * ufl.exp(-B * c**n) + D
 
@@ -51,6 +79,15 @@ def activity_osmotic_pressure(c_F, c_ext, RT, iterations=FIXED_POINT_ITERATIONS)
     then phi_int = phi_MM (1 - K X), phi_ext = phi_MM, and dpi = RT (phi_int c_tot - 2 phi_ext c_ext).
     The fixed point is unrolled a fixed number of times so that UFL can differentiate it; it
     contracts fast (12 iterations reach 1e-12 for c_F <= 0.5 mEq/ml).
+
+    Args:
+        c_F: the fixed charge density in the current state (mEq/ml).
+        c_ext: the bath's salt concentration (mEq/ml).
+        RT: R T (MPa per mEq/ml).
+        iterations: the fixed-point iterations unrolled.
+
+    Returns:
+        dpi (MPa).
     """
     gamma_ext = mobile_ion_activity(c_ext)
     ratio = 1.0
@@ -65,7 +102,17 @@ def activity_osmotic_pressure(c_F, c_ext, RT, iterations=FIXED_POINT_ITERATIONS)
 
 
 def osmotic_pressure(J, c_F0, n_f0, parameters):
-    """Eq. 7 for the deformed mixture with the coefficient model chosen in parameters."""
+    """Eq. 7 for the deformed mixture with the coefficient model chosen in parameters.
+
+    Args:
+        J: the volume ratio (-).
+        c_F0: the fixed charge density in the reference state (mEq/ml).
+        n_f0: the fluid fraction in the reference state (-).
+        parameters: FRPVESParameters (osmotic_model, c_ext, T and the coefficients).
+
+    Returns:
+        dpi (MPa).
+    """
     c_F = current_fixed_charge_density(J, c_F0, n_f0)
     p = parameters
     if p.osmotic_model == "ideal":

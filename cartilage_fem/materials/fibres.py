@@ -26,9 +26,14 @@ SECONDARY_DIRECTIONS /= np.linalg.norm(SECONDARY_DIRECTIONS, axis=1)[:, None]
 class ArcadeZones:
     """Zone boundaries in normalised height h = 1 - z (0 at the bone, 1 at the surface).
 
-    deep_end: top of the deep zone (paper: 0.7); superficial_start: bottom of the superficial
-    zone (paper: 0.975). profile: how theta rises across the middle zone, "linear" in h, or
-    "circular" (the fibre path is a quarter circle, sin(theta) linear in h).
+    Attributes:
+        deep_end: top of the deep zone, in h (paper: 0.7).
+        superficial_start: bottom of the superficial zone, in h (paper: 0.975).
+        profile: how theta rises across the middle zone, "linear" in h, or "circular" (the fibre
+            path is a quarter circle, sin(theta) linear in h).
+
+    Raises:
+        InputError: unless 0 < deep_end < superficial_start <= 1, or an unknown profile.
     """
 
     deep_end: float = 0.7
@@ -45,21 +50,46 @@ class ArcadeZones:
             raise InputError(f"arcade profile must be 'linear' or 'circular', got {self.profile!r}")
 
     def angle(self, depth):
-        """theta(z) in radians (UFL): 0 in the deep zone, pi/2 in the superficial zone."""
+        """theta(z) in radians (UFL): 0 in the deep zone, pi/2 in the superficial zone.
+
+        Args:
+            depth: normalised depth z (0 at the surface, 1 at the bone), a Function or UFL.
+
+        Returns:
+            theta (rad, UFL), the angle of the primary fibres from the bone's normal e_z.
+        """
         h = 1.0 - depth
         s = ufl.max_value(ufl.min_value((h - self.deep_end) / (self.superficial_start - self.deep_end), 1.0), 0.0)
         return s * np.pi / 2 if self.profile == "linear" else ufl.asin(s)
 
 
 def fibre_densities(collagen_fraction, primary_to_secondary: float):
-    """rho_i: rho_tot C/(2C + 7) for each primary fibre, rho_tot/(2C + 7) for each secondary."""
+    """rho_i: rho_tot C/(2C + 7) for each primary fibre, rho_tot/(2C + 7) for each secondary.
+
+    Args:
+        collagen_fraction: rho_tot = rho_c,tot (-), a number, Function or UFL expression.
+        primary_to_secondary: C, the density ratio of a primary to a secondary fibre (-).
+
+    Returns:
+        The 9 densities rho_i (-), the 2 primary fibres first.
+    """
     C = primary_to_secondary
     return [collagen_fraction * C / (2 * C + 7)] * 2 + [collagen_fraction / (2 * C + 7)] * 7
 
 
 def radial_direction(msh, axis_point=(0.0, 0.0)):
-    """e_r about a vertical axis through axis_point (UFL); on the axis itself, e_x (a choice:
-    the radial direction is undefined there, and any horizontal one is as good)."""
+    """e_r about a vertical axis through axis_point (UFL).
+
+    On the axis itself, e_x (a choice: the radial direction is undefined there, and any
+    horizontal one is as good).
+
+    Args:
+        msh: the mesh.
+        axis_point: (x, y) of the axis (mm).
+
+    Returns:
+        The horizontal unit vector e_r (UFL 3-vector).
+    """
     x = ufl.SpatialCoordinate(msh)
     r_vec = ufl.as_vector([x[0] - axis_point[0], x[1] - axis_point[1], 0.0])
     r = ufl.sqrt(ufl.dot(r_vec, r_vec))
@@ -68,8 +98,16 @@ def radial_direction(msh, axis_point=(0.0, 0.0)):
 
 @dataclass
 class FibreNetwork:
-    """Reference fibre directions as P1 vector Functions (not necessarily unit: the material
-    normalises them), primary fibres first."""
+    """Reference fibre directions as P1 vector Functions, primary fibres first.
+
+    Not necessarily unit: the material normalises them.
+
+    Attributes:
+        directions: one P1 vector Function per fibre (the FRPVES network: 2 primary, 7 secondary).
+
+    Raises:
+        InputError: a direction of zero length somewhere (on any rank).
+    """
 
     directions: list
 
@@ -82,8 +120,18 @@ class FibreNetwork:
 
     @classmethod
     def arcade(cls, depth: fem.Function, zones: ArcadeZones = ArcadeZones(), split_line=None) -> "FibreNetwork":
-        """The 9-fibre network of the plug; split_line: a UFL unit vector field in the surface plane
-        (default: radial about the z axis)."""
+        """The 9-fibre network of the plug.
+
+        Args:
+            depth: normalised depth z (0 at the surface, 1 at the bone), a Function on the mesh.
+            zones: where the primary fibres turn (ArcadeZones; the paper's by default).
+            split_line: a UFL unit vector field in the surface plane (default: radial about the
+                z axis).
+
+        Returns:
+            The network, the 2 primary fibres ±sin(theta) e_split + cos(theta) e_z first, then the
+            7 secondary ones along SECONDARY_DIRECTIONS.
+        """
         msh = depth.function_space.mesh
         V = fem.functionspace(msh, ("Lagrange", 1, (3,)))
         e_split = radial_direction(msh) if split_line is None else split_line

@@ -24,30 +24,74 @@ The dashpot update over a step, as a UFL expression of the current strain and th
 
 import ufl
 
+from cartilage_fem.errors import InputError
+
 
 def fibre_stretch(F, a0):
-    """lambda = ``|F a0|`` for a unit reference direction a0."""
+    """lambda = ``|F a0|`` for a unit reference direction a0.
+
+    Args:
+        F: the deformation gradient (UFL).
+        a0: the unit reference direction (UFL 3-vector).
+
+    Returns:
+        The fibre stretch lambda (-), UFL.
+    """
     Fa = F * a0
     return ufl.sqrt(ufl.dot(Fa, Fa))
 
 
 def fibre_log_strain(F, a0):
-    """Eq. 4 strain measure: eps_f = ln(lambda)."""
+    """Eq. 4 strain measure: eps_f = ln(lambda).
+
+    Args:
+        F: the deformation gradient (UFL).
+        a0: the unit reference direction (UFL 3-vector).
+
+    Returns:
+        The fibre log strain eps_f (-), UFL.
+    """
     return ufl.ln(fibre_stretch(F, a0))
 
 
 def elastic_branch_stress(eps, E1, S1):
-    """Eq. 5: P1 = E1 (exp(S1 eps_f) - 1)."""
+    """Eq. 5: P1 = E1 (exp(S1 eps_f) - 1).
+
+    Args:
+        eps: the strain that drives the branch (eps+ in the FRPVES solid, -).
+        E1: MPa.
+        S1: the exponent (-).
+
+    Returns:
+        P1 (MPa), UFL.
+    """
     return E1 * (ufl.exp(S1 * eps) - 1.0)
 
 
 def viscous_branch_stress(eps, eps_old, P2_old, dt, E2, S2, eta, scheme: str = "exponential"):
-    """Eq. 6: P2 at the end of a step in which the fibril strain goes from eps_old to eps."""
+    """Eq. 6: P2 at the end of a step in which the fibril strain goes from eps_old to eps.
+
+    Args:
+        eps: the fibril strain at the end of the step (-, UFL).
+        eps_old: the fibril strain of the last converged step (-).
+        P2_old: P2 of the last converged step (MPa).
+        dt: the time step (s).
+        E2: the spring of the viscous branch (MPa).
+        S2: its exponent (-).
+        eta: the dashpot viscosity (MPa s).
+        scheme: "exponential" or "backward_euler" (module docstring).
+
+    Returns:
+        P2 (MPa) as a UFL expression of eps, so that ufl.derivative of it is the consistent tangent.
+
+    Raises:
+        ValueError: an unknown scheme (FRPVESParameters rejects one first, with an InputError).
+    """
     if scheme == "exponential":
         return viscous_branch_stress_exponential(eps, eps_old, P2_old, dt, E2, S2, eta)
     if scheme == "backward_euler":
         return viscous_branch_stress_backward_euler(eps, eps_old, P2_old, dt, E2, S2, eta)
-    raise ValueError(f"unknown dashpot scheme {scheme!r}")
+    raise InputError(f"unknown dashpot scheme {scheme!r}; schemes are 'exponential' and 'backward_euler'")
 
 
 def viscous_branch_stress_exponential(eps, eps_old, P2_old, dt, E2, S2, eta):
@@ -57,6 +101,18 @@ def viscous_branch_stress_exponential(eps, eps_old, P2_old, dt, E2, S2, eta):
     q = x*/(x* + E2) exp(-dt/tau), tau = eta/(E2 S2);  P2 = E2 q/(1 - q).
     At fixed strain q = P2/(P2 + E2) decays exactly as exp(-t/tau), which is what the second line
     uses. x* + E2 > 0, so q < 1 and P2 > -E2 always.
+
+    Args:
+        eps: the fibril strain at the end of the step (-, UFL).
+        eps_old: the fibril strain of the last converged step (-).
+        P2_old: P2 of the last converged step (MPa).
+        dt: the time step (s).
+        E2: MPa.
+        S2: the exponent (-).
+        eta: the dashpot viscosity (MPa s).
+
+    Returns:
+        P2 (MPa), UFL.
     """
     x_star = (P2_old + E2) * ufl.exp(S2 * (eps - eps_old)) - E2
     q = x_star / (x_star + E2) * ufl.exp(-dt * E2 * S2 / eta)
@@ -66,6 +122,18 @@ def viscous_branch_stress_exponential(eps, eps_old, P2_old, dt, E2, S2, eta):
 def viscous_branch_stress_backward_euler(eps, eps_old, P2_old, dt, E2, S2, eta):
     """Backward Euler (docs/model.md §5.3): the + root of x^2 + b x + c = 0,
     b = E2 + eta/(S2 dt) - eta (eps - eps_old)/dt,  c = -E2 eta (eps - eps_old)/dt - eta P2_old/(S2 dt).
+
+    Args:
+        eps: the fibril strain at the end of the step (-, UFL).
+        eps_old: the fibril strain of the last converged step (-).
+        P2_old: P2 of the last converged step (MPa).
+        dt: the time step (s).
+        E2: MPa.
+        S2: the exponent (-).
+        eta: the dashpot viscosity (MPa s).
+
+    Returns:
+        P2 = x (MPa), UFL.
     """
     rate = (eps - eps_old) / dt
     b = E2 + eta / (S2 * dt) - eta * rate
@@ -78,17 +146,41 @@ def viscous_branch_stress_backward_euler(eps, eps_old, P2_old, dt, E2, S2, eta):
 
 
 def tensile_strain(eps):
-    """eps+ = max(eps_f, 0): the strain of a fibril that buckles instead of shortening."""
+    """eps+ = max(eps_f, 0): the strain of a fibril that buckles instead of shortening.
+
+    Args:
+        eps: the fibre log strain eps_f (-).
+
+    Returns:
+        eps+ (-), UFL.
+    """
     return ufl.max_value(eps, 0.0)
 
 
 def fibril_stress(P1, P2):
-    """Eq. 5 with no compression: P_f = max(P1 + P2, 0), with P1, P2 driven by eps+."""
+    """Eq. 5 with no compression: P_f = max(P1 + P2, 0), with P1, P2 driven by eps+.
+
+    Args:
+        P1: the elastic branch (MPa).
+        P2: the viscous branch (MPa; 0 for an elastic fibril).
+
+    Returns:
+        P_f (MPa, >= 0), UFL.
+    """
     return ufl.max_value(P1 + P2, 0.0)
 
 
 def fibril_cauchy_stress(F, a0, P_f):
-    """Eq. 4: sigma_fib e (x) e with sigma_fib = (lambda / J) P_f and e = F a0 / lambda."""
+    """Eq. 4: sigma_fib e (x) e with sigma_fib = (lambda / J) P_f and e = F a0 / lambda.
+
+    Args:
+        F: the deformation gradient (UFL).
+        a0: the unit reference direction (UFL 3-vector).
+        P_f: the fibril's stress (MPa).
+
+    Returns:
+        The fibril's Cauchy stress (MPa), a UFL 3 x 3 tensor.
+    """
     lam = fibre_stretch(F, a0)
     e = F * a0 / lam
     return (lam / ufl.det(F)) * P_f * ufl.outer(e, e)

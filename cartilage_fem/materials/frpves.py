@@ -53,6 +53,9 @@ class FRPVESMaterial(OsmoticSolid):
         damage: the damage model (Eqs. 10-14), or None.
         matrix: the non-fibrillar matrix's stress law sigma_nf(F) (a SolidModel, carrying its
             own 1/J); default Eq. 2 with Gm_nf = parameters.matrix_shear_modulus and n_s0.
+
+    Raises:
+        InputError: a matrix that is not a SolidModel, or a network of other than 0 or 9 fibres.
     """
 
     def __init__(self, composition: Composition, fibres: FibreNetwork | None,
@@ -72,6 +75,14 @@ class FRPVESMaterial(OsmoticSolid):
 
     # -- set-up ----------------------------------------------------------------------------
     def bind(self, context: ModelContext) -> None:
+        """Create the internal variables (eps+ and P2 of each fibre, the damage state) on the mesh.
+
+        Args:
+            context: the mesh, the time-step Constant and the quadrature degree of the weak form.
+
+        Raises:
+            InputError: a composition on another quadrature degree than the problem's.
+        """
         degree = self.composition.quadrature_degree
         if degree != context.quadrature_degree:
             raise InputError(f"the composition lives on quadrature degree {degree}, the problem integrates "
@@ -90,28 +101,59 @@ class FRPVESMaterial(OsmoticSolid):
                              self.parameters.primary_to_secondary, context.dt)
 
     def set_osmotic_loading(self, fraction: float) -> None:
-        """Scale the fixed charges by fraction (free swelling ramps it from 0 to 1)."""
+        """Scale the fixed charges by fraction (free swelling ramps it from 0 to 1).
+
+        Args:
+            fraction: the factor on c_F0, in [0, 1].
+        """
         self.osmotic_loading.value = fraction
 
     def permeability(self) -> StrainDependentPermeability:
-        """Eq. 8 with this tissue's fluid fraction and Table 1 alpha, M."""
+        """Eq. 8 with this tissue's fluid fraction and Table 1 alpha, M.
+
+        Returns:
+            A StrainDependentPermeability (k in mm^4/(N s)) with parameters.permeability_alpha,
+            parameters.permeability_M and the composition's n_f0.
+        """
         p = self.parameters
         return StrainDependentPermeability(p.permeability_alpha, p.permeability_M, self.composition.fluid_fraction)
 
     # -- constitutive law --------------------------------------------------------------------
     def reference_directions(self):
+        """The unit reference directions a0 = d / ``|d|`` of the fibres (UFL), primary fibres first."""
         return [d / ufl.sqrt(ufl.dot(d, d)) for d in self.fibres.directions]
 
     def fibre_strains(self, F):
-        """eps_f = ln(lambda) of each fibre (Eq. 4)."""
+        """eps_f = ln(lambda) of each fibre (Eq. 4).
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            A list of UFL scalars (-), one per fibre.
+        """
         return [fibre_log_strain(F, a0) for a0 in self.reference_directions()]
 
     def fibril_strains(self, F):
-        """eps+ = max(eps_f, 0): what drives each fibril's standard linear solid."""
+        """eps+ = max(eps_f, 0): what drives each fibril's standard linear solid.
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            A list of UFL scalars (-), one per fibre.
+        """
         return [tensile_strain(eps) for eps in self.fibre_strains(F)]
 
     def viscous_stresses(self, F):
-        """P2 of each fibre at the end of the current step (Eq. 6, parameters.dashpot_scheme)."""
+        """P2 of each fibre at the end of the current step (Eq. 6, parameters.dashpot_scheme).
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            A list of UFL scalars (MPa), one per fibre; zeros without viscous fibrils.
+        """
         p = self.parameters
         if not p.viscous_fibrils:
             return [0.0] * self.num_fibres
@@ -120,12 +162,27 @@ class FRPVESMaterial(OsmoticSolid):
                 for i, eps in enumerate(self.fibril_strains(F))]
 
     def osmotic_pressure(self, F):
+        """The Donnan osmotic pressure dpi (Eq. 7) at F, the fixed charges scaled by the osmotic loading.
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            dpi (MPa), UFL.
+        """
         c = self.composition
         c_F0 = self.osmotic_loading * c.fixed_charge_density
         return osmotic_pressure(volume_ratio(F), c_F0, c.fluid_fraction, self.parameters)
 
     def cauchy_stress(self, F):
-        """Eq. 1 without -p I, with each constituent scaled by its integrity 1 - D (Eq. 13)."""
+        """Eq. 1 without -p I, with each constituent scaled by its integrity 1 - D (Eq. 13).
+
+        Args:
+            F: the deformation gradient (UFL).
+
+        Returns:
+            The effective Cauchy stress sigma_tot + p I (MPa), a UFL 3 x 3 tensor.
+        """
         p, c = self.parameters, self.composition
         n_s0, rho_tot = c.solid_fraction, c.collagen_fraction
         matrix = (1.0 - rho_tot) * self.matrix.cauchy_stress(F)
@@ -150,7 +207,14 @@ class FRPVESMaterial(OsmoticSolid):
         return fibres + damage + tuple(self.matrix.internal_state())
 
     def step_error(self, F):
-        """The matrix's reason to repeat the step, or the damage model's (too much damage)."""
+        """The matrix's reason to repeat the step, or the damage model's (too much damage).
+
+        Args:
+            F: the deformation gradient of the converged state (UFL).
+
+        Returns:
+            An error (returned, not raised), or None to accept the step.
+        """
         error = self.matrix.step_error(F)
         if error is not None or self.damage is None:
             return error
@@ -163,8 +227,16 @@ class FRPVESMaterial(OsmoticSolid):
         return self._damage_strains
 
     def at_swollen_state(self, F) -> dict | None:
-        """Free swelling has reached equilibrium at F: the damage model's swollen-state step
-        (Damage.at_swollen_state); returns its damage summary (None without damage)."""
+        """Free swelling has reached equilibrium at F: the damage model's swollen-state step.
+
+        See Damage.at_swollen_state.
+
+        Args:
+            F: the deformation gradient of the swollen state (UFL).
+
+        Returns:
+            The damage summary of the swollen state, None without damage.
+        """
         return None if self.damage is None else self.damage.at_swollen_state(F, self._damage_strain_expression(F))
 
     def commit_step(self, F) -> None:

@@ -18,6 +18,14 @@ def compressible_neo_hookean_stress(F, shear_modulus, n_s0):
 
     The volumetric term has a barrier at J = n_s0 (the solid cannot be compressed below its own
     volume). Linearised at F = I it is Hooke's law with mu = Gm and lambda = Gm n_s0/(1 - n_s0).
+
+    Args:
+        F: the deformation gradient (UFL).
+        shear_modulus: Gm (MPa), a number or Function.
+        n_s0: the solid volume fraction in the reference state (-), a number or Function.
+
+    Returns:
+        sigma (MPa), a UFL 3 x 3 tensor.
     """
     J = volume_ratio(F)
     I = ufl.Identity(F.ufl_shape[0])
@@ -31,14 +39,30 @@ def compressible_neo_hookean_stress(F, shear_modulus, n_s0):
 
 
 def neo_hookean_lame_parameters(shear_modulus: float, n_s0: float) -> tuple[float, float]:
-    """(mu, lambda) of Eq. 2 linearised at F = I; P-wave/aggregate modulus is H_A = lambda + 2 mu."""
+    """(mu, lambda) of Eq. 2 linearised at F = I; P-wave/aggregate modulus is H_A = lambda + 2 mu.
+
+    Args:
+        shear_modulus: Gm (MPa).
+        n_s0: the solid volume fraction in the reference state (-).
+
+    Returns:
+        (mu, lambda) in MPa, mu = Gm and lambda = Gm n_s0/(1 - n_s0).
+    """
     return shear_modulus, shear_modulus * n_s0 / (1.0 - n_s0)
 
 
 @dataclass(frozen=True)
 class NeoHookeanMatrix(SolidModel):
-    """Eq. 2 solid. shear_modulus: Gm in MPa (Table 1: 0.7722 for the matrix, 0.01144 for fibrils);
-    n_s0: solid volume fraction in the reference state, a number or a dolfinx Function (depth field)."""
+    """Eq. 2 solid (compressible_neo_hookean_stress).
+
+    Attributes:
+        shear_modulus: Gm in MPa (Table 1: 0.7722 for the matrix, 0.01144 for fibrils).
+        n_s0: solid volume fraction in the reference state (-), a number or a dolfinx Function
+            (depth field).
+
+    Raises:
+        InputError: Gm not positive, or n_s0 outside (0, 1).
+    """
 
     shear_modulus: object = 0.7722
     n_s0: object = 0.2
@@ -62,6 +86,14 @@ def standard_neo_hookean_stress(F, shear_modulus, lame_lambda):
     with mu and lambda the Lamé parameters of its linearisation at F = I (any Poisson's ratio,
     unlike Eq. 2, whose ratio is tied to n_s0). Free energy
     psi = mu/2 (tr C - 3) - mu ln J + lambda/2 (ln J)^2.
+
+    Args:
+        F: the deformation gradient (UFL).
+        shear_modulus: mu (MPa), a number or Function.
+        lame_lambda: lambda (MPa), a number or Function.
+
+    Returns:
+        sigma (MPa), a UFL 3 x 3 tensor.
     """
     J = volume_ratio(F)
     I = ufl.Identity(F.ufl_shape[0])
@@ -72,8 +104,14 @@ def standard_neo_hookean_stress(F, shear_modulus, lame_lambda):
 class CompressibleNeoHookean(SolidModel):
     """The standard compressible neo-Hookean solid (standard_neo_hookean_stress).
 
-    shear_modulus: mu (MPa); lame_lambda: lambda (MPa); numbers or dolfinx Functions. From a
-    Young's modulus and Poisson's ratio: CompressibleNeoHookean.from_young_poisson(E, nu).
+    From a Young's modulus and Poisson's ratio: CompressibleNeoHookean.from_young_poisson(E, nu).
+
+    Attributes:
+        shear_modulus: mu (MPa), a number or dolfinx Function.
+        lame_lambda: lambda (MPa), a number or dolfinx Function.
+
+    Raises:
+        InputError: mu or lambda not positive.
     """
 
     shear_modulus: object = 1.0
@@ -85,7 +123,18 @@ class CompressibleNeoHookean(SolidModel):
 
     @classmethod
     def from_young_poisson(cls, young_modulus: float, poisson_ratio: float) -> "CompressibleNeoHookean":
-        """mu = E / (2 (1 + nu)), lambda = E nu / ((1 + nu)(1 - 2 nu)); E in MPa, 0 < nu < 0.5."""
+        """mu = E / (2 (1 + nu)), lambda = E nu / ((1 + nu)(1 - 2 nu)); E in MPa, 0 < nu < 0.5.
+
+        Args:
+            young_modulus: E (MPa).
+            poisson_ratio: nu (-), in (0, 0.5).
+
+        Returns:
+            The law with those mu and lambda (MPa).
+
+        Raises:
+            InputError: E not positive, or nu outside (0, 0.5).
+        """
         require_positive("Young's modulus E", young_modulus)
         require_open_interval("Poisson's ratio nu", poisson_ratio, 0.0, 0.5)
         E, nu = float(young_modulus), float(poisson_ratio)

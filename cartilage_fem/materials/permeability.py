@@ -8,13 +8,29 @@ from cartilage_fem.validation import require_open_interval, require_positive
 
 
 def strain_dependent_permeability(n_f, alpha, M):
-    """Eq. 8: k = alpha (1 - n_f)^(-M), n_f the current (extrafibrillar) fluid fraction."""
+    """Eq. 8: k = alpha (1 - n_f)^(-M), n_f the current (extrafibrillar) fluid fraction.
+
+    Args:
+        n_f: the current fluid fraction (-).
+        alpha: mm^4/(N s).
+        M: the exponent (-).
+
+    Returns:
+        k (mm^4/(N s)).
+    """
     return alpha * (1.0 - n_f) ** (-M)
 
 
 @dataclass(frozen=True)
 class ConstantPermeability(PermeabilityModel):
-    """k independent of deformation (for verification against linear theory)."""
+    """k independent of deformation (for verification against linear theory).
+
+    Attributes:
+        k: mm^4/(N s), a number, Constant or Function.
+
+    Raises:
+        InputError: k not positive.
+    """
 
     k: object = 1.0e-3
 
@@ -27,8 +43,16 @@ class ConstantPermeability(PermeabilityModel):
 
 @dataclass(frozen=True)
 class StrainDependentPermeability(PermeabilityModel):
-    """Eq. 8 with the fluid fraction of the deformed mixture. Table 1: alpha = 1.767e-4 mm^4/(N s),
-    M = 1.339; n_f0 the reference fluid fraction (number or depth Function)."""
+    """Eq. 8 with the fluid fraction of the deformed mixture.
+
+    Attributes:
+        alpha: mm^4/(N s) (Table 1: 1.767e-4).
+        M: the exponent (-; Table 1: 1.339).
+        n_f0: the reference fluid fraction (-), a number or depth Function.
+
+    Raises:
+        InputError: alpha or M not positive, or n_f0 outside (0, 1).
+    """
 
     alpha: object = 1.767e-4
     M: float = 1.339

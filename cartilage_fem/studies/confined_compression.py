@@ -19,12 +19,28 @@ def confined_column(
     cells_xy: int = 1,
     cell_type: str = "hexahedron",
 ) -> Domain:
-    """Square column width x width x height (mm), z up, faces tagged as in geometry.BOX_FACES."""
+    """Square column width x width x height (mm), z up, faces tagged as in geometry.BOX_FACES.
+
+    Args:
+        comm: the communicator to distribute the mesh over.
+        height: mm.
+        width: mm.
+        cells_z: cells along the height.
+        cells_xy: cells along each side.
+        cell_type: "tetrahedron" or "hexahedron".
+
+    Returns:
+        The Domain (create_box).
+    """
     return create_box(comm, (width, width, height), (cells_xy, cells_xy, cells_z), cell_type)
 
 
 def confinement() -> list:
-    """Lateral rollers on the chamber walls and a fixed, sealed base."""
+    """Lateral rollers on the chamber walls and a fixed, sealed base.
+
+    Returns:
+        The boundary conditions (faces of geometry.BOX_FACES).
+    """
     return [
         bc.Displacement("bottom"),
         bc.Displacement("x0", component=0),
@@ -36,11 +52,25 @@ def confinement() -> list:
 
 
 def stress_relaxation(top_displacement) -> list:
-    """Prescribed axial platen displacement (mm, negative = compression; number or f(t))."""
+    """Prescribed axial platen displacement (mm, negative = compression; number or f(t)).
+
+    Args:
+        top_displacement: u_z of the top (mm), a number or a function of t (s).
+
+    Returns:
+        The confinement, the top's displacement and the drained top.
+    """
     return confinement() + [bc.Displacement("top", top_displacement, component=2), bc.Drained("top")]
 
 
 def creep(top_stress) -> list:
-    """Prescribed axial platen stress (MPa, negative = compression; number or f(t))."""
+    """Prescribed axial platen stress (MPa, negative = compression; number or f(t)).
+
+    Args:
+        top_stress: the axial nominal traction on the top (MPa), a number or a function of t (s).
+
+    Returns:
+        The confinement, the top's traction and the drained top.
+    """
     value = (lambda t: (0.0, 0.0, top_stress(t))) if callable(top_stress) else (0.0, 0.0, top_stress)
     return confinement() + [bc.Traction("top", value), bc.Drained("top")]
