@@ -1,7 +1,9 @@
 """Meshes with named boundaries: reading gmsh files, the checks every mesh passes, and builders
-for the samples of cartilage tests (box, quarter cylinder, the graded indentation plug)."""
+for the samples of cartilage tests (box, quarter cylinder, the graded indentation plug, and the
+layered hexahedral plug that resolves the non-local length under the indenter)."""
 
 from cartilage_fem.geometry.domain import BOX_FACES, Domain, check_mesh, create_box, read_gmsh
+from cartilage_fem.geometry.layered_plug import LayeredPlugParameters, layered_plug, write_layered_plug
 from cartilage_fem.geometry.plug import plug_statistics, quarter_plug, write_quarter_plug
 from cartilage_fem.geometry.quarter_cylinder import QUARTER_CYLINDER_FACES, quarter_cylinder
 
@@ -9,11 +11,14 @@ __all__ = [
     "BOX_FACES",
     "QUARTER_CYLINDER_FACES",
     "Domain",
+    "LayeredPlugParameters",
     "check_mesh",
     "create_box",
+    "layered_plug",
     "plug_statistics",
     "quarter_cylinder",
     "quarter_plug",
     "read_gmsh",
+    "write_layered_plug",
     "write_quarter_plug",
 ]
