@@ -27,9 +27,9 @@ PARTS = (
     ("Jacobian assembly", "dolfinx/fem/petsc.py", "assemble_jacobian", False),
     ("residual assembly", "cartilage_fem/solver.py", "_assemble_residual", False),
     ("linear solves (SNES own time)", "dolfinx/fem/petsc.py", "solve", True),
-    ("damage update", "cartilage_fem/damage.py", "check", False),
+    ("damage update", "cartilage_fem/materials/damage.py", "step_error", False),
     ("  of which non-local average", "cartilage_fem/nonlocal_averaging.py", "apply", False),
-    ("drainage re-selection", "cartilage_fem/problem.py", "update", False),
+    ("drainage re-selection", "cartilage_fem/contact.py", "update", False),
     ("XDMF output", "cartilage_fem/io.py", "write", False),
     ("restart files", "cartilage_fem/checkpoint.py", "save", False),
 )
@@ -65,11 +65,11 @@ def main(argv=None):
     parser.add_argument("--level", default="coarse")
     parser.add_argument("--rate", type=float, default=120.0, help="mm/min")
     parser.add_argument("--depth", type=float, default=0.03, help="mm")
-    parser.add_argument("--steps", type=int, default=3)
+    parser.add_argument("--min-steps", type=int, default=3)
     parser.add_argument("--factorisation-lag", type=int, default=1, help="Newton iterations per LU")
     args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
-    study = IndentationStudy(rate=args.rate, depth=args.depth, level=args.level, steps=args.steps,
+    study = IndentationStudy(rate=args.rate, indentation_depth=args.depth, level=args.level, min_steps=args.min_steps,
                              factorisation_lag=args.factorisation_lag)
     summary, wall, stats = profile(study, comm)
     if comm.rank == 0:

@@ -48,7 +48,9 @@ def parse_arguments(argv=None):
     parser = argparse.ArgumentParser(description="cartilage plug indentation at several rates")
     parser.add_argument("--rates", type=float, nargs="+", default=list(PAPER_RATES), help="mm/min")
     parser.add_argument("--depth", type=float, default=STUDY.indentation_depth, help="indentation depth, mm")
-    parser.add_argument("--level", default=STUDY.level, help="mesh: coarse, 5k, 10k or 20k")
+    parser.add_argument("--level", default=STUDY.level,
+                        help="mesh: coarse, 5k, 10k or 20k (graded tetrahedra), or l1, l2, l3 (layered "
+                             "hexahedra resolving l under the indenter)")
     parser.add_argument("--cell-type", default=STUDY.cell_type, choices=["tetrahedron", "hexahedron"])
     parser.add_argument("--local", action="store_true", help="local damage (no averaging)")
     parser.add_argument("--length", type=float, default=DAMAGE.length, help="non-local length l, mm")

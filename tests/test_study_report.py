@@ -54,7 +54,9 @@ def synthetic_rows(rate, depth, n, thickness=1.0):
                          collagen_max_damage=collagen, matrix_damaged_volume_fraction=matrix / 2,
                          matrix_max_damage=matrix,
                          depth_of_max_collagen_damage_on_axis=math.nan if k < 5 else 0.3 - 0.02 * k,
-                         surface_z_on_axis_mm=1.0 - 0.98 * d))
+                         surface_z_on_axis_mm=1.0 - 0.98 * d,
+                         collagen_damaged_volume_fraction_contact=collagen / 2, collagen_max_damage_contact=collagen,
+                         matrix_damaged_volume_fraction_contact=matrix / 4, matrix_max_damage_contact=matrix))
     return rows
 
 
@@ -77,6 +79,8 @@ def test_table_of_a_complete_run(tmp_path):
     assert row["matrix_onset_compression_pct"] == pytest.approx(100 * 10 * depth / n)
     assert row["collagen_max_damage_pct"] == pytest.approx(100 * 0.01 * 10 ** 1.5)
     assert row["matrix_damaged_volume_pct"] == pytest.approx(100 * 0.004 * 5 / 2)
+    assert row["matrix_max_damage_pct"] == pytest.approx(100 * 0.004 * 5)
+    assert row["matrix_damaged_volume_contact_pct"] == pytest.approx(100 * 0.004 * 5 / 4)
     assert row["depth_of_max_collagen_damage_pct"] == pytest.approx(100 * (0.3 - 0.02 * n))
     assert row["force_N"] == pytest.approx(30 * depth ** 2)
     assert row["contact_radius_mm"] == pytest.approx(math.sqrt(depth))
@@ -172,5 +176,5 @@ def test_report_of_a_running_study_writes_its_table_and_figures(tmp_path):
     assert len(rows) == 1 and not rows[0]["complete"]
     assert rows[0]["surface_travel_on_axis_mm"] == pytest.approx(0.98 * 0.3)
     for name in ("table.md", "table.csv", "force_indentation.png", "fig6_damage_at_30.png",
-                 "fig8_collagen_progression.png"):
+                 "fig7_strains_at_30.png", "fig8_collagen_progression.png", "fig8_damage_depth.png"):
         assert (tmp_path / name).stat().st_size > 0

@@ -22,6 +22,8 @@ from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
 from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact
 from cartilage_fem.errors import InputError
+from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
+from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
 from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
@@ -50,6 +52,8 @@ HISTORY_COLUMNS = [
     "collagen_damaged_volume_fraction", "collagen_max_damage",
     "matrix_damaged_volume_fraction", "matrix_max_damage", "depth_of_max_collagen_damage_on_axis",
     "surface_z_on_axis_mm",
+    "collagen_damaged_volume_fraction_contact", "collagen_max_damage_contact",
+    "matrix_damaged_volume_fraction_contact", "matrix_max_damage_contact",
 ]
 
 
@@ -61,13 +65,20 @@ class IndentationStudy:
         rate: indenter speed (the paper: 5, 15, 60, 120 mm/min).
         indentation_depth: the indenter's travel after touching the swollen surface (0.3 mm).
         indenter_radius, plug_radius, thickness: the geometry (1, 2.75, 1 mm).
-        level, cell_type: the quarter-plug mesh (geometry.plug.LEVELS).
+        level, cell_type: the quarter-plug mesh (plug_mesh: geometry.plug.LEVELS, or the
+            layered hexahedra of geometry.layered_plug.LEVELS).
         penalty: contact penalty eps_N (penetration = contact pressure / eps_N).
         augmentations, penetration_tolerance: augmented-Lagrangian contact (0: pure penalty).
         min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
             more where damage needs smaller ones.
         factorisation_lag: Newton iterations per LU factorisation (solver.reused_factorisation_options).
-        parameters: Table 1; damage: the damage parameters (Eqs. 10-14).
+        parameters: Table 1.
+        damage: the damage parameters (Eqs. 10-14).
+
+    Raises:
+        InputError: a rate not > 0, an indentation depth outside (0, thickness), an indenter not
+            smaller than the plug, min_steps < 1, penalty not > 0, augmentations < 0,
+            penetration_tolerance not > 0 or factorisation_lag < 1.
     """
 
     rate: float = 5.0
@@ -115,36 +126,80 @@ class Indenter:
     """The sphere moving down at the study's speed, from touching the swollen surface at t = 0.
 
     Its path is relative to where it touches: once swelling is done, run_study places the
-    contact term's origin on the swollen surface and engages it."""
+    contact term's origin on the swollen surface and engages it.
+
+    Args:
+        study: the indenter's radius, speed and travel.
+    """
 
     def __init__(self, study: IndentationStudy):
         self.study = study
 
     def centre(self, t: float) -> tuple:
-        """The centre (mm) relative to the touch point on the axis."""
+        """The centre (mm) relative to the touch point on the axis.
+
+        Args:
+            t: time (s) since touching; negative times are t = 0.
+
+        Returns:
+            (x, y, z) of the centre (mm).
+        """
         s = self.study
         return (0.0, 0.0, s.indenter_radius - s.rate / 60.0 * max(t, 0.0))
 
     def indentation(self, t: float) -> float:
-        """mm travelled since touching, at time t (s)."""
+        """mm travelled since touching, at time t (s).
+
+        Args:
+            t: time (s) since touching.
+
+        Returns:
+            The indentation (mm), at most the study's indentation_depth.
+        """
         return min(self.study.rate / 60.0 * t, self.study.indentation_depth)
 
 
 @dataclass
 class IndentationSetup:
-    """What build() makes: the problem (material: problem.solid), the indenter and the
-    conditions while the plug swells (the top free in the bath)."""
+    """What build() makes: the problem, the indenter and the conditions while the plug swells.
+
+    Attributes:
+        problem: the BiphasicProblem (material: problem.solid).
+        indenter: the Indenter.
+        swelling_conditions: the conditions while the plug swells (the top free in the bath).
+    """
 
     problem: BiphasicProblem
     indenter: Indenter
     swelling_conditions: list
 
 
+def plug_mesh(study: IndentationStudy, comm):
+    """The study's quarter plug: the graded tetrahedra (or their hexahedral split) of a
+    geometry.plug level ("coarse", "5k", "10k", "20k"), or the layered hexahedra of a
+    geometry.layered_plug level ("l1", "l2", "l3": element heights down to l under the
+    indenter; cell_type is then hexahedron)."""
+    if study.level in LAYERED_LEVELS:
+        return layered_plug(comm, study.level, radius=study.plug_radius, thickness=study.thickness)
+    return quarter_plug(comm, study.level, radius=study.plug_radius, thickness=study.thickness,
+                        cell_type=study.cell_type)
+
+
 def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
-    """The problem of a study; domain: a mesh of your own with the same boundary names, else the
-    study's quarter plug."""
-    domain = domain or quarter_plug(comm, study.level, radius=study.plug_radius, thickness=study.thickness,
-                                    cell_type=study.cell_type)
+    """The problem of a study.
+
+    Args:
+        study: the settings.
+        comm: the communicator.
+        domain: a mesh of your own with the same boundary names, else the study's quarter plug.
+
+    Returns:
+        The IndentationSetup, with the contact disengaged until the plug has swollen.
+
+    Raises:
+        InputError: a mesh without the boundaries of REQUIRED_BOUNDARIES.
+    """
+    domain = domain or plug_mesh(study, comm)
     missing = [name for name in REQUIRED_BOUNDARIES if name not in domain.boundaries]
     if missing:
         raise InputError(f"the mesh lacks the boundary tags {missing} (needs {list(REQUIRED_BOUNDARIES)})")
@@ -186,6 +241,11 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
         plug (4 x the quarter); damage scalars are "under the indenter": within the indenter's
         radius of the axis. A checkpoint (out/checkpoint) is written at every output time and
         every CHECKPOINT_EVERY steps.
+
+    Raises:
+        InputError: a mesh without the study's boundaries, or (resume) a checkpoint that cannot
+            be resumed here.
+        ConvergenceError: free swelling or a time step failed (time_stepping.run).
     """
     out = Path(out)
     summary_file = out / "summary.json"
@@ -244,12 +304,44 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 
 
 def under_indenter(study: IndentationStudy):
-    """The region the damage scalars are reported over: reference radius <= the indenter's."""
+    """The region of the damage scalars without a suffix: reference radius <= the indenter's, the whole thickness.
+
+    Args:
+        study: the settings (indenter_radius, mm).
+
+    Returns:
+        A region for Damage.summary, a function of the reference coordinates x (3, n).
+    """
     return lambda x: np.hypot(x[0], x[1]) <= study.indenter_radius
 
 
+def contact_zone(study: IndentationStudy, contact_radius: float):
+    """The region of the "_contact" damage scalars.
+
+    Reference radius <= the current contact radius, and the top indentation_depth of the plug
+    (the tissue the indenter compresses).
+
+    Args:
+        study: the settings (thickness, indentation_depth, mm).
+        contact_radius: the current contact radius (mm).
+
+    Returns:
+        A region for Damage.summary, a function of the reference coordinates x (3, n).
+    """
+    top = study.thickness - study.indentation_depth
+    return lambda x: (np.hypot(x[0], x[1]) <= contact_radius) & (x[2] >= top)
+
+
 def surface_displacement_on_axis(problem, study: IndentationStudy) -> np.ndarray:
-    """The displacement (mm) of the top surface's point on the axis."""
+    """The displacement (mm) of the top surface's point on the axis.
+
+    Args:
+        problem: the BiphasicProblem.
+        study: the settings (thickness, mm).
+
+    Returns:
+        (u_x, u_y, u_z) there (mm), on every rank.
+    """
     return evaluate_at_points(problem.displacement, [[0.0, 0.0, study.thickness]])[0]
 
 
@@ -264,8 +356,16 @@ class StepRecorder:
     fields at output times, a checkpoint at output times and every CHECKPOINT_EVERY steps, and a
     progress line (INFO).
 
-    done: what the run had done before (t = 0 and no steps for a new run); append: continue the
-    outputs of a restored run."""
+    Args:
+        study: the settings.
+        problem: the BiphasicProblem.
+        indenter: the Indenter.
+        out: the run's directory.
+        checkpoint: the run's Checkpoint.
+        done: what the run had done before (t = 0 and no steps for a new run).
+        start: the run's start, time.perf_counter() (s).
+        append: continue the outputs of a restored run.
+    """
 
     def __init__(self, study, problem, indenter, out: Path, checkpoint: Checkpoint, done: dict,
                  start: float, append: bool):
@@ -291,16 +391,24 @@ class StepRecorder:
         return (self.study.thickness - height) / self.study.thickness if largest > 0 else np.nan
 
     def __call__(self, info) -> None:
+        """Record one accepted step (time_stepping.run's on_step).
+
+        Args:
+            info: the StepInfo of the step.
+        """
         self.newton_iterations += info.newton_iterations
         summary = self.damage.summary(region=under_indenter(self.study))
         indentation = self.indenter.indentation(info.t)
         penetration = self.contact.penetration()  # at the face's displacement nodes
         surface_z = self.study.thickness + surface_displacement_on_axis(self.problem, self.study)[2]
+        contact_radius = np.sqrt(4 * self.contact.contact_area() / np.pi)
+        in_contact = self.damage.summary(region=contact_zone(self.study, contact_radius))
         self.history.append(t_s=info.t, indentation_mm=indentation, force_N=-4 * self.contact.force(),
-                            contact_radius_mm=np.sqrt(4 * self.contact.contact_area() / np.pi),
+                            contact_radius_mm=contact_radius,
                             penetration_mm=penetration, newton_iterations=info.newton_iterations,
                             depth_of_max_collagen_damage_on_axis=self._depth_of_max_collagen_damage_on_axis(),
-                            surface_z_on_axis_mm=surface_z, **summary)
+                            surface_z_on_axis_mm=surface_z, **summary,
+                            **{f"{key}_contact": value for key, value in in_contact.items()})
         if info.is_output_time:
             self.xdmf.write(info.t)
         if info.is_output_time or info.step % CHECKPOINT_EVERY == 0:
@@ -314,7 +422,11 @@ class StepRecorder:
                     summary["matrix_max_damage"])
 
     def close(self) -> dict:
-        """Close the files; the last history row."""
+        """Close the files; the last history row.
+
+        Returns:
+            The last history.csv row (a dict).
+        """
         self.xdmf.close()
         self.history.close()
         return self.history.rows[-1]

@@ -27,9 +27,13 @@ import numpy as np
 SEVERE = 0.1  # a second onset threshold: damage visible on a 0..1 contour plot
 
 # Párraga Quiroga et al. (2017), values given in the text, by rate (mm/min); others not given numerically.
+# "72 % -> 34 % of the matrix damaged under the indenter tip" has two readings, both tabulated:
+# the largest matrix damage there, and the damaged share of a region under the tip.
 PAPER = {
     "collagen_max_damage_pct": {5: "21", 120: "42"},
+    "matrix_max_damage_pct": {5: "72", 120: "34"},
     "matrix_damaged_volume_pct": {5: "72", 120: "34"},
+    "matrix_damaged_volume_contact_pct": {5: "72", 120: "34"},
     "collagen_onset_compression_pct": {5: "10-15", 15: "10-15"},  # "at slow and modest rates"
     "collagen_onset_depth_pct": {5: "~20", 15: "~20"},
     "depth_of_max_collagen_damage_pct": {120: "0 (surface)"},
@@ -40,7 +44,13 @@ PAPER = {
 
 @dataclass(frozen=True)
 class RateRun:
-    """What one rate directory holds. Lengths in mm, rate in mm/min, times in s."""
+    """What one rate directory holds. Lengths in mm, rate in mm/min, times in s.
+
+    Attributes:
+        path: the rate directory.
+        summary: summary.json, settings from the start, results once complete.
+        rows: the history.csv rows, dicts of floats.
+    """
 
     path: Path
     summary: dict  # summary.json: settings from the start, results once complete
@@ -48,27 +58,32 @@ class RateRun:
 
     @property
     def study(self) -> dict:
+        """The IndentationStudy's settings, from summary.json."""
         return self.summary["study"]
 
     @property
     def rate(self) -> float:
+        """The indenter's speed (mm/min)."""
         return float(self.study["rate"])
 
     @property
     def depth(self) -> float:
-        """The indentation depth the run aims at."""
+        """The indentation depth the run aims at (mm)."""
         return float(self.study["indentation_depth"])
 
     @property
     def thickness(self) -> float:
+        """The plug's thickness (mm)."""
         return float(self.study["thickness"])
 
     @property
     def indenter_radius(self) -> float:
+        """The indenter's radius (mm)."""
         return float(self.study["indenter_radius"])
 
     @property
     def damaged_threshold(self) -> float:
+        """The damage D above which a point counts as damaged (DamageParameters.damaged_threshold)."""
         return float(self.summary["damaged_threshold"])
 
     @property
@@ -77,6 +92,14 @@ class RateRun:
         return float(self.summary["indenter_touch_z_mm"])
 
     def column(self, name: str) -> np.ndarray:
+        """One history.csv column, per step.
+
+        Args:
+            name: the column (HISTORY_COLUMNS of studies.indentation).
+
+        Returns:
+            The values, NaN where a row lacks the column.
+        """
         return np.array([row.get(name, math.nan) for row in self.rows], dtype=float)
 
     @property
@@ -97,6 +120,7 @@ class RateRun:
         return tuple(self.compression_at(t) for t in self.summary["output_times_s"])
 
     def compression_at(self, t: float) -> float:
+        """The compression (fraction of the thickness) at time t (s) of the ramp."""
         return self.rate / 60.0 * t / self.thickness
 
     def time_at(self, compression: float) -> float:
@@ -105,8 +129,14 @@ class RateRun:
 
 
 def read_history(path: str | Path) -> list[dict]:
-    """history.csv as a list of dicts of floats ('nan' or blank -> NaN); a half-written last line
-    is dropped."""
+    """history.csv as a list of dicts of floats ('nan' or blank -> NaN); a half-written last line is dropped.
+
+    Args:
+        path: the history.csv file.
+
+    Returns:
+        One dict of column to float per complete row.
+    """
     rows = []
     with open(path, newline="") as fh:
         for row in csv.DictReader(fh):
@@ -120,14 +150,31 @@ def read_history(path: str | Path) -> list[dict]:
 
 
 def history_columns(path: str | Path) -> dict[str, np.ndarray]:
-    """history.csv (or a run directory holding one) as {column: array}."""
+    """history.csv (or a run directory holding one) as {column: array}.
+
+    Args:
+        path: the file, or the run directory.
+
+    Returns:
+        A dict of column name to array of floats, empty without rows.
+    """
     path = Path(path)
     rows = read_history(path / "history.csv" if path.is_dir() else path)
     return {key: np.array([row[key] for row in rows]) for key in (rows[0] if rows else {})}
 
 
 def rate_from_name(path: str | Path) -> float:
-    """5.0 from '.../rate_5'."""
+    """5.0 from '.../rate_5'.
+
+    Args:
+        path: a rate directory, rate_<r>.
+
+    Returns:
+        The rate r (mm/min).
+
+    Raises:
+        ValueError: a name that is not rate_<r>.
+    """
     match = re.fullmatch(r"rate_(.+)", Path(path).name)
     if not match:
         raise ValueError(f"{path} is not a rate directory (rate_<r>)")
@@ -135,7 +182,17 @@ def rate_from_name(path: str | Path) -> float:
 
 
 def read_rate(path: str | Path) -> RateRun:
-    """A rate directory: its summary and history rows (none yet while the plug swells)."""
+    """A rate directory: its summary and history rows (none yet while the plug swells).
+
+    Args:
+        path: the rate directory.
+
+    Returns:
+        The RateRun.
+
+    Raises:
+        FileNotFoundError: a directory without summary.json.
+    """
     path = Path(path)
     summary_file, history = path / "summary.json", path / "history.csv"
     if not summary_file.exists():
@@ -145,18 +202,32 @@ def read_rate(path: str | Path) -> RateRun:
 
 
 def find_rate_dirs(out: str | Path) -> list[Path]:
-    """The rate_<r> directories under out, slowest rate first."""
+    """The rate_<r> directories under out, slowest rate first.
+
+    Args:
+        out: the study's output directory.
+
+    Returns:
+        The directories, sorted by rate.
+    """
     dirs = [p for p in Path(out).glob("rate_*") if p.is_dir() and re.fullmatch(r"rate_[0-9.eE+-]+", p.name)]
     return sorted(dirs, key=rate_from_name)
 
 
 def read_fields(run: RateRun, compression: float, names=("collagen_damage", "matrix_damage", "displacement")):
-    """The mesh and fields at the output time of a compression (fraction of the thickness), from
-    solution.h5, or None when that time is not (yet) in the file.
+    """The mesh and fields at the output time of a compression, from solution.h5.
 
-    Returns {"time": s, "points": (n, 3) reference coordinates, "cells": (m, 4 or 8) vertex indices,
-    name: values} with P1 fields per vertex ((n,) or (n, 3)) and DG0 fields per cell ((m,)), in
-    the order of points/cells. A name the file lacks is left out."""
+    Args:
+        run: the rate's run.
+        compression: the output time's compression (fraction of the thickness).
+        names: the fields to read.
+
+    Returns:
+        A dict, or None when that time is not (yet) in the file. Its entries are "time" (s),
+        "points" ((n, 3) reference coordinates), "cells" ((m, 4 or 8) vertex indices) and the
+        values of each name, P1 fields per vertex ((n,) or (n, 3)) and DG0 fields per cell
+        ((m,)), in the order of points/cells. A name the file lacks is left out.
+    """
     import h5py  # only the field reader needs it
 
     path = run.path / "solution.h5"
@@ -198,7 +269,14 @@ def _pct(value):
 
 
 def rate_row(run: RateRun) -> dict:
-    """The paper's quantities for one rate (see comparison_table for their definitions)."""
+    """The paper's quantities for one rate (see comparison_table for their definitions).
+
+    Args:
+        run: the rate's run.
+
+    Returns:
+        The row, a dict of quantity to value (None where not available).
+    """
     row = {"rate_mm_min": run.rate, "complete": run.complete}
     c = run.compression
     last = run.rows[-1] if run.rows else {}
@@ -209,7 +287,11 @@ def rate_row(run: RateRun) -> dict:
     row["swelling_collagen_max_damage_pct"] = _pct(swelling.get("collagen_max_damage"))
     row["swelling_matrix_max_damage_pct"] = _pct(swelling.get("matrix_max_damage"))
     row["collagen_max_damage_pct"] = _pct(last.get("collagen_max_damage"))
+    row["matrix_max_damage_pct"] = _pct(last.get("matrix_max_damage"))
     row["matrix_damaged_volume_pct"] = _pct(last.get("matrix_damaged_volume_fraction"))
+    row["matrix_damaged_volume_contact_pct"] = _pct(last.get("matrix_damaged_volume_fraction_contact"))
+    row["collagen_damaged_volume_pct"] = _pct(last.get("collagen_damaged_volume_fraction"))
+    row["collagen_damaged_volume_contact_pct"] = _pct(last.get("collagen_damaged_volume_fraction_contact"))
     axis_depth = "depth_of_max_collagen_damage_on_axis"
     for suffix, threshold in (("", run.damaged_threshold), ("_10", SEVERE)):
         i = _first(run.column("collagen_max_damage") > threshold)
@@ -244,8 +326,14 @@ def comparison_table(rate_dirs) -> list[dict]:
       are measured from the swollen state; summary.json's "swelling").
     - collagen_max_damage_pct: max over the region of the collagen damage D_c at the end, in %
       (Eq. 14: the mean of the nine fibres' damage, the two primary fibres weighted by C).
+    - matrix_max_damage_pct: max D_m over the region at the end (the first reading of the paper's
+      "72 % -> 34 % damaged under the indenter tip").
     - matrix_damaged_volume_pct: volume of the region with matrix damage D_m > 0.01 over the
-      region's volume (reference configuration) at the end, in %.
+      region's volume (reference configuration) at the end, in % (the second reading).
+    - matrix_damaged_volume_contact_pct, collagen_damaged_volume_contact_pct: the same in the
+      contact zone, reference radius <= the contact radius and the top indentation depth (0.3 mm)
+      of the plug (studies.indentation.contact_zone; a third reading, the tissue under the tip);
+      collagen_damaged_volume_pct: D_c > 0.01 over the region.
     - collagen_onset_compression_pct: compression (% of thickness, indentation / thickness) of
       the first accepted step at which max D_c over the region exceeds 0.01 (no interpolation
       between steps; blank if never).
@@ -266,6 +354,12 @@ def comparison_table(rate_dirs) -> list[dict]:
     - steps: accepted time steps (history rows); newton_iterations: their sum; wall_time_s: the
       run's wall time from summary.json (blank while the run has not finished).
     - paper_*: the paper's value for the same quantity, blank where it gives none for the rate.
+
+    Args:
+        rate_dirs: the rate_<r> directories (find_rate_dirs).
+
+    Returns:
+        The rows (dicts), slowest rate first.
     """
     return [rate_row(read_rate(d)) for d in sorted(map(Path, rate_dirs), key=rate_from_name)]
 
@@ -277,8 +371,14 @@ TABLE_COLUMNS = (
     ("swelling_collagen_max_damage_pct", "max D_c after swelling (%)", "{:.1f}"),
     ("collagen_max_damage_pct", "max D_c at end (%)", "{:.1f}"),
     ("paper_collagen_max_damage_pct", "paper", "{}"),
+    ("matrix_max_damage_pct", "max D_m at end (%)", "{:.1f}"),
+    ("paper_matrix_max_damage_pct", "paper", "{}"),
     ("matrix_damaged_volume_pct", "D_m > 0.01 volume under indenter at end (%)", "{:.1f}"),
     ("paper_matrix_damaged_volume_pct", "paper", "{}"),
+    ("matrix_damaged_volume_contact_pct", "D_m > 0.01 volume in contact zone at end (%)", "{:.1f}"),
+    ("paper_matrix_damaged_volume_contact_pct", "paper", "{}"),
+    ("collagen_damaged_volume_pct", "D_c > 0.01 volume under indenter at end (%)", "{:.1f}"),
+    ("collagen_damaged_volume_contact_pct", "D_c > 0.01 volume in contact zone at end (%)", "{:.1f}"),
     ("collagen_onset_compression_pct", "D_c onset compression (%)", "{:.1f}"),
     ("paper_collagen_onset_compression_pct", "paper", "{}"),
     ("collagen_onset_depth_pct", "D_c onset depth on axis (% height)", "{:.1f}"),
@@ -305,17 +405,36 @@ def _cell(value, fmt: str) -> str:
 
 
 def markdown_table(rows: list[dict]) -> str:
+    """The rows as a Markdown table of TABLE_COLUMNS.
+
+    Args:
+        rows: the rows of comparison_table.
+
+    Returns:
+        The table's text.
+    """
     lines = ["| " + " | ".join(h for _, h, _ in TABLE_COLUMNS) + " |", "|" + " --- |" * len(TABLE_COLUMNS)]
     lines += ["| " + " | ".join(_cell(row.get(k), f) for k, _, f in TABLE_COLUMNS) + " |" for row in rows]
     return "\n".join(lines) + "\n"
 
 
 def write_markdown(rows: list[dict], path: str | Path) -> None:
+    """Write markdown_table(rows) to path.
+
+    Args:
+        rows: the rows of comparison_table.
+        path: the file.
+    """
     Path(path).write_text(markdown_table(rows))
 
 
 def write_csv(rows: list[dict], path: str | Path) -> None:
-    """All of a row's keys (TABLE_COLUMNS first, then 'complete', ...), raw numbers, blank for None."""
+    """All of a row's keys (TABLE_COLUMNS first, then 'complete', ...), raw numbers, blank for None.
+
+    Args:
+        rows: the rows of comparison_table.
+        path: the CSV file.
+    """
     keys = [k for k, _, _ in TABLE_COLUMNS]
     keys += [k for k in (rows[0] if rows else {}) if k not in keys]
     with open(path, "w", newline="") as fh:
@@ -330,6 +449,8 @@ def write_csv(rows: list[dict], path: str | Path) -> None:
 COLOURS = ("blue", "orange", "green", "red", "purple", "brown", "black")
 VIEW = (0.0, 1.5, 0.0, 1.0)  # x and z range shown in the sections, mm
 POINT_FIELDS = ("displacement", "fluid_pressure")  # P1, per vertex; the others are per cell (DG0)
+FIGURE_FIELDS = ("collagen_damage", "matrix_damage", "displacement", "fibre_strain_1", "fibre_strain_3",
+                 "matrix_deviatoric_strain")
 
 
 def _pyvista():
@@ -340,14 +461,45 @@ def _pyvista():
 
 
 def plot_force_indentation(runs, path: str | Path, size=(900, 650)) -> None:
-    """Force (full plug) against indentation, one line per rate, into a PNG."""
+    """Force (full plug) against indentation, one line per rate, into a PNG.
+
+    Args:
+        runs: the RateRuns.
+        path: the PNG file.
+        size: the image's (width, height) in pixels.
+    """
+    curves = [(run, run.column("indentation_mm"), run.column("force_N")) for run in runs]
+    _line_chart(curves, "indentation (mm)", "force (N)", "Indentation force, full plug", path, size)
+
+
+def plot_damage_depth(runs, path: str | Path, size=(900, 650)) -> None:
+    """The Fig. 8 story as curves: the depth (% of the height below the surface) of the largest
+    collagen damage near the axis against compression (%), one line per rate, from the first
+    step with collagen damage near the axis.
+
+    Args:
+        runs: the RateRuns.
+        path: the PNG file.
+        size: the image's (width, height) in pixels.
+    """
+    curves = []
+    for run in runs:
+        depth = 100 * run.column("depth_of_max_collagen_damage_on_axis")
+        known = np.isfinite(depth)
+        curves.append((run, 100 * run.compression[known], depth[known]))
+    _line_chart(curves, "compression (%)", "depth of max D_c on the axis (% height)",
+                "Where collagen damage is largest", path, size)
+
+
+def _line_chart(curves, x_label, y_label, title, path, size) -> None:
+    """curves: (run, x, y) per rate; one line each, labelled by the rate, into a PNG."""
     pv = _pyvista()
-    chart = pv.Chart2D(x_label="indentation (mm)", y_label="force (N)")
-    chart.title = "Indentation force, full plug"
-    for run, colour in zip(runs, COLOURS):
-        if run.rows:
+    chart = pv.Chart2D(x_label=x_label, y_label=y_label)
+    chart.title = title
+    for (run, x, y), colour in zip(curves, COLOURS):
+        if len(x):
             label = f"{run.rate:g} mm/min" + ("" if run.complete else " (incomplete)")
-            chart.line(run.column("indentation_mm"), run.column("force_N"), color=colour, width=2.5, label=label)
+            chart.line(x, y, color=colour, width=2.5, label=label)
     for axis in (chart.x_axis, chart.y_axis):
         axis.label_size, axis.tick_label_size = 18, 14
     chart.legend_visible = True
@@ -359,9 +511,18 @@ def plot_force_indentation(runs, path: str | Path, size=(900, 650)) -> None:
 
 
 def section(fields: dict, deformed: bool = True):
-    """The symmetry plane y = 0 (an x-z section through the axis) as a pyvista PolyData: the
-    cells' faces lying in it, carrying the cell values of the tetrahedron each bounds
-    (cell_data) and the vertex values (point_data); on the deformed mesh if asked (u_y = 0 there)."""
+    """The symmetry plane y = 0 (an x-z section through the axis) as a pyvista PolyData.
+
+    The cells' faces lying in it, carrying the cell values of the tetrahedron each bounds
+    (cell_data) and the vertex values (point_data); on the deformed mesh if asked (u_y = 0 there).
+
+    Args:
+        fields: what read_fields returns.
+        deformed: show the mesh displaced by the "displacement" field (if read).
+
+    Returns:
+        The section (pyvista.PolyData).
+    """
     pv = _pyvista()
     points, cells = np.asarray(fields["points"], dtype=float), np.asarray(fields["cells"], dtype=np.int64)
     on_plane = (np.abs(points[:, 1]) < 1e-9 * np.ptp(points, axis=0).max())[cells]
@@ -381,17 +542,17 @@ def section(fields: dict, deformed: bool = True):
     return plane
 
 
-def _panel(plotter, fields, name, label, indenter=None):
-    """One x-z section of a field, zoomed to VIEW; indenter: (radius, centre z) drawn as an arc.
-    Returns the mesh actor (for a scalar bar), None when there is nothing to draw."""
+def _panel(plotter, fields, name, label, indenter=None, clim=(0.0, 1.0)):
+    """One x-z section of a field, zoomed to VIEW, coloured over clim (values beyond it show the
+    end colours); indenter: (radius, centre z) drawn as an arc. Returns the mesh actor (for a
+    scalar bar), None when there is nothing to draw."""
     pv = _pyvista()
     plotter.add_text(label, position="upper_left", font_size=10, color="black")
     actor = None
     if fields is None or name not in fields:
         plotter.add_text("not reached", position=(0.35, 0.45), viewport=True, font_size=12, color="gray")
     else:
-        actor = plotter.add_mesh(section(fields), scalars=name, clim=(0.0, 1.0), cmap="jet",
-                                 show_scalar_bar=False)
+        actor = plotter.add_mesh(section(fields), scalars=name, clim=clim, cmap="jet", show_scalar_bar=False)
         if indenter is not None:
             radius, centre = indenter
             angle = np.linspace(-np.pi / 2, -np.pi / 6, 40)
@@ -406,51 +567,102 @@ def _panel(plotter, fields, name, label, indenter=None):
     return actor
 
 
-def _damage_figure(panels, path, panel_size) -> None:
-    """A grid of sections, panels[i][j] = (run, compression, field name, label), with a shared
-    0..1 colour bar in a strip below."""
+def _section_figure(panels, path, panel_size, scales=None) -> None:
+    """A grid of sections, panels[i][j] = (run, compression, field name, label), with colour
+    bars in a strip below: one shared 0..1 "damage D" bar, or per column j the bar
+    scales[j] = (title, (lo, hi), format)."""
     pv = _pyvista()
     n_rows, n_cols = len(panels), len(panels[0])
+    shared = scales is None
     plotter = pv.Plotter(off_screen=True, shape=(n_rows + 1, n_cols), row_weights=[1] * n_rows + [0.3],
-                         groups=[(n_rows, np.s_[:])], border=False,
+                         groups=[(n_rows, np.s_[:])] if shared else None, border=False,
                          window_size=(n_cols * panel_size[0], int((n_rows + 0.3) * panel_size[1])))
     plotter.set_background("white")
-    actor, fields = None, {}
+    scales = scales or [("damage D", (0.0, 1.0), "%.1f")] * n_cols
+    actors, fields = [None] * n_cols, {}
     for i, row in enumerate(panels):
         for j, (run, compression, name, label) in enumerate(row):
             plotter.subplot(i, j)
             if (run.path, compression) not in fields:
-                fields[run.path, compression] = read_fields(run, compression)
+                fields[run.path, compression] = read_fields(run, compression, names=FIGURE_FIELDS)
             indenter = (run.indenter_radius, run.touch_z + run.indenter_radius - compression * run.thickness)
-            actor = _panel(plotter, fields[run.path, compression], name, label, indenter) or actor
-    plotter.subplot(n_rows, 0)
-    if actor is not None:
-        plotter.add_scalar_bar("damage D", mapper=actor.mapper, vertical=False, position_x=0.3,
-                               position_y=0.25, width=0.4, height=0.6, color="black",
-                               title_font_size=16, label_font_size=14, n_labels=6, fmt="%.1f")
+            actors[j] = _panel(plotter, fields[run.path, compression], name, label, indenter,
+                               scales[j][1]) or actors[j]
+    for j in range(1 if shared else n_cols):
+        actor = next((a for a in actors if a is not None), None) if shared else actors[j]
+        plotter.subplot(n_rows, j)
+        if actor is not None:
+            title, _, fmt = scales[j]
+            plotter.add_scalar_bar(title, mapper=actor.mapper, vertical=False, position_x=0.3 if shared else 0.1,
+                                   position_y=0.25, width=0.4 if shared else 0.8, height=0.6, color="black",
+                                   title_font_size=16, label_font_size=14, n_labels=4 if not shared else 6,
+                                   fmt=fmt)
     plotter.screenshot(str(path))
     plotter.close()
 
 
 def plot_damage_at_30(runs, path: str | Path) -> None:
-    """Fig. 6 analogue: per rate (rows), collagen D_c and matrix D_m (columns) at the full depth
-    (30 % compression) on the deformed section y = 0, colour scale 0..1, indenter outline in black."""
+    """Fig. 6 analogue: per rate (rows), collagen D_c and matrix D_m (columns) at the full depth.
+
+    At 30 % compression, on the deformed section y = 0, colour scale 0..1, indenter outline in
+    black.
+
+    Args:
+        runs: the RateRuns.
+        path: the PNG file.
+    """
     panels = [[(run, run.output_compressions[-1], name, f"{run.rate:g} mm/min, {label}")
                for name, label in (("collagen_damage", "collagen D_c"), ("matrix_damage", "matrix D_m"))]
               for run in runs]
-    _damage_figure(panels, path, panel_size=(420, 330))
+    _section_figure(panels, path, panel_size=(420, 330))
+
+
+# Fig. 7's colour caps: fibre strains up to the fibres' damage onset, the matrix up to its own
+STRAIN_SCALES = (("fibre_strain_1", "fibre 1 log strain", (0.0, 0.06), "%.2f"),
+                 ("fibre_strain_3", "fibre 3 log strain", (0.0, 0.06), "%.2f"),
+                 ("matrix_deviatoric_strain", "matrix deviatoric strain", (0.0, 0.3), "%.2f"))
+
+
+def plot_strains_at_30(runs, path: str | Path) -> None:
+    """Fig. 7 analogue: per rate (rows), the log strains of fibre 1 (primary) and fibre 3
+    (secondary, e_x) capped at 0.06 and the matrix deviatoric strain (Eq. 12) capped at 0.3, at
+    30 % compression on the deformed section y = 0 (strains from the stress-free mesh, as
+    written to solution.xdmf).
+
+    Args:
+        runs: the RateRuns.
+        path: the PNG file.
+    """
+    panels = [[(run, run.output_compressions[-1], name, f"{run.rate:g} mm/min, {label}")
+               for name, label, _, _ in STRAIN_SCALES] for run in runs]
+    _section_figure(panels, path, panel_size=(420, 330),
+                    scales=[(label, clim, fmt) for _, label, clim, fmt in STRAIN_SCALES])
 
 
 def plot_collagen_progression(runs, path: str | Path) -> None:
-    """Fig. 8 analogue: collagen damage D_c at the output times before the last, 5 ... 27.5 %
-    compression (columns), per rate (rows), on the deformed section y = 0."""
+    """Fig. 8 analogue: collagen damage D_c at the output times before the last, per rate.
+
+    5 ... 27.5 % compression (columns), per rate (rows), on the deformed section y = 0.
+
+    Args:
+        runs: the RateRuns.
+        path: the PNG file.
+    """
     panels = [[(run, c, "collagen_damage", f"{run.rate:g} mm/min, {100 * c:.3g} %")
                for c in run.output_compressions[:-1]] for run in runs]
-    _damage_figure(panels, path, panel_size=(340, 270))
+    _section_figure(panels, path, panel_size=(340, 270))
 
 
 def write_report(out: str | Path, figures: bool = True) -> list[dict]:
-    """table.md, table.csv and (figures) the three PNGs into out, from its rate_<r> directories."""
+    """table.md, table.csv and the PNGs of the indentation study, into out, from its rate_<r> directories.
+
+    Args:
+        out: the study's output directory, holding a rate_<r> directory per rate.
+        figures: also draw the PNGs (force, Figs. 6, 7 and 8 analogues, damage depth; needs pyvista).
+
+    Returns:
+        The rows of comparison_table.
+    """
     out = Path(out)
     dirs = find_rate_dirs(out)
     rows = comparison_table(dirs)
@@ -460,5 +672,7 @@ def write_report(out: str | Path, figures: bool = True) -> list[dict]:
         runs = [read_rate(d) for d in dirs]
         plot_force_indentation(runs, out / "force_indentation.png")
         plot_damage_at_30(runs, out / "fig6_damage_at_30.png")
+        plot_strains_at_30(runs, out / "fig7_strains_at_30.png")
         plot_collagen_progression(runs, out / "fig8_collagen_progression.png")
+        plot_damage_depth(runs, out / "fig8_damage_depth.png")
     return rows
