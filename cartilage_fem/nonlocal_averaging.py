@@ -30,6 +30,7 @@ from scipy.sparse import coo_matrix
 from scipy.spatial import cKDTree
 
 from cartilage_fem.errors import InputError
+from cartilage_fem.profiling import stage
 
 # neighbour pairs per k-d tree query (24 bytes each in scipy's result): bounds the build's memory
 PAIRS_PER_CHUNK = 500_000
@@ -123,6 +124,10 @@ class NonlocalAverage:
             InputError: a function not on the operator's points, or source and target of different
                 value shapes.
         """
+        with stage("non-local average"):
+            self._apply(source, target)
+
+    def _apply(self, source: fem.Function, target: fem.Function) -> None:
         components = self.check_function(source)
         if self.check_function(target) != components:
             raise InputError("apply: source and target must have the same value shape")

@@ -26,6 +26,7 @@ from cartilage_fem.kinematics import current_fluid_fraction, volume_ratio
 from cartilage_fem.materials.base import OsmoticSolid
 from cartilage_fem.parallel import function_range, global_max, owned_values
 from cartilage_fem.problem import LOADS
+from cartilage_fem.profiling import stage
 
 logger = logging.getLogger(__name__)
 
@@ -121,6 +122,12 @@ def swell_to_equilibrium(problem, conditions=None, *, given_composition: str = "
         problem.use_conditions(conditions)
     if not any(isinstance(c, bc.Drained) for c in problem.boundary_conditions):
         raise InputError("free swelling needs a drained face: fluid must be able to enter the tissue")
+    with stage("free swelling"):
+        return _swell(problem, solid, conditions, loading, given_composition, tolerance, max_iterations)
+
+
+def _swell(problem, solid, conditions, loading, given_composition, tolerance, max_iterations) -> SwellingResult:
+    """Equilibrium and back-computation passes (swell_to_equilibrium, its checks done)."""
     composition = solid.composition
     target_n_f = composition.fluid_fraction.x.array.copy()
     target_c_F = composition.fixed_charge_density.x.array.copy()

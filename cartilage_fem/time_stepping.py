@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cartilage_fem.errors import CompactionLimitError, ConvergenceError, InputError
+from cartilage_fem.profiling import stage
 from cartilage_fem.solver import snes_reason_name
 
 logger = logging.getLogger(__name__)
@@ -129,7 +130,8 @@ def run(
         cutbacks = 0
         while True:
             problem.set_time(t + dt_step, dt_step)
-            result = problem.solve()
+            with stage("Newton"):
+                result = problem.solve()
             # A failed iterate that left the admissible range explains the failure best.
             failure = problem.state_error()
             if failure is None and not result.converged and result.limited:
@@ -139,7 +141,8 @@ def run(
             elif failure is None and not result.converged:
                 failure = ConvergenceError(f"Newton did not converge ({snes_reason_name(result.reason)})")
             if failure is None:
-                failure = problem.step_error()  # e.g. too much damage in one step
+                with stage("step check (damage update)"):
+                    failure = problem.step_error()  # e.g. too much damage in one step
             if failure is None:
                 break
             problem.restore()
@@ -153,7 +156,8 @@ def run(
                     f"no admissible converged step from t = {t:.6g} s even with dt = "
                     f"{dt_step / stepping.cutback:.3g} s (dt_min = {stepping.dt_min:g}): {failure}"
                 )
-        problem.commit()
+        with stage("commit"):
+            problem.commit()
         t = target if hits else t + dt_step
         step += 1
         if hits:
@@ -166,6 +170,7 @@ def run(
                         _time.perf_counter() - start, result.residuals, dt)
         history.append(info)
         if on_step:
-            on_step(info)
+            with stage("record (history, output, checkpoint)"):
+                on_step(info)
         logger.debug("step %4d  t = %.6g s  dt = %.3g s  Newton %d", step, t, dt_step, result.iterations)
     return history
