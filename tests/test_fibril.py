@@ -155,15 +155,8 @@ def test_ramp_converges_to_closed_form_at_first_order(fibril, rate):
     # Default (exponential) scheme. Measured max relative error over e = 0.02..0.10:
     #   r = 0.083/s: n = 50 steps 5.07e-3, n = 100 2.52e-3;  r = 2.0/s: 2.36e-4, 1.17e-4
     # (ratio 2.01: first order). Richardson 2 P_100 - P_50 removes the first-order term.
-    errors, stresses = [], []
-    exact = np.array([ramp_stress(e, rate) for e in RAMP_STRAINS])
-    for n in (50, 100):
-        times = np.linspace(0.0, 0.1 / rate, n + 1)
-        P = fibril.run(times, rate * times)[n // 5 - 1::n // 5]
-        errors.append(np.abs(P / exact - 1.0))
-        stresses.append(P)
-    ratio = errors[0] / errors[1]
-    assert np.all((1.8 < ratio) & (ratio < 2.2))
+    errors, stresses, exact = ramp_errors(fibril, rate, (50, 100))
+    assert np.all((1.8 < errors[0] / errors[1]) & (errors[0] / errors[1] < 2.2))
     assert errors[1].max() < 3e-3
     assert 2 * stresses[1] - stresses[0] == pytest.approx(exact, rel=5e-5)
 
@@ -178,17 +171,23 @@ def test_backward_euler_ramp_converges_at_first_order_but_slowly(backward_euler,
     # 1/(1 - S2 deps) instead of exp(S2 deps) (n = 50 steps is 18-23 % off at e = 0.10).
     # Richardson extrapolation 2 P_6400 - P_3200 removes the first-order term: measured
     # agreement with the closed form 2.4e-6 (0.083/s) and 3.9e-6 (2.0/s) relative, asserted at 1e-5.
-    errors, stresses = [], []
-    for n in (3200, 6400):
-        times = np.linspace(0.0, 0.1 / rate, n + 1)
-        P = backward_euler.run(times, rate * times)[n // 5 - 1::n // 5]
-        exact = np.array([ramp_stress(e, rate) for e in RAMP_STRAINS])
-        errors.append(np.abs(P / exact - 1.0))
-        stresses.append(P)
-    ratio = errors[0] / errors[1]
-    assert np.all((1.8 < ratio) & (ratio < 2.2))
+    errors, stresses, exact = ramp_errors(backward_euler, rate, (3200, 6400))
+    assert np.all((1.8 < errors[0] / errors[1]) & (errors[0] / errors[1] < 2.2))
     assert errors[1].max() < 1.6e-3
     assert 2 * stresses[1] - stresses[0] == pytest.approx(exact, rel=1e-5)
+
+
+def ramp_errors(model, rate, step_counts):
+    """The ramp e = rate t to 0.1 in each number of steps: relative errors and stresses at
+    RAMP_STRAINS against the closed form, and the closed form."""
+    exact = np.array([ramp_stress(e, rate) for e in RAMP_STRAINS])
+    errors, stresses = [], []
+    for n in step_counts:
+        times = np.linspace(0.0, 0.1 / rate, n + 1)
+        P = model.run(times, rate * times)[n // 5 - 1::n // 5]
+        errors.append(np.abs(P / exact - 1.0))
+        stresses.append(P)
+    return errors, stresses, exact
 
 
 def step_history(m, h, t_load=1e-3):

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from dolfinx import fem
 from scipy.optimize import brentq
+from setups import SYMMETRY_AND_BATH
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.geometry import create_box
@@ -27,11 +28,6 @@ from cartilage_fem.materials.parameters import TABLE_1
 from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.swelling import swell_to_equilibrium
-
-SYMMETRY_AND_BATH = [
-    bc.Displacement("x0", component=0), bc.Displacement("y0", component=1), bc.Displacement("bottom", component=2),
-    bc.Drained("x1"), bc.Drained("y1"), bc.Drained("top"),
-]
 
 
 def equilibrium_volume_ratio(n_f0, c_F0, G, phi, RT, c_ext):

@@ -12,6 +12,7 @@ import numpy as np
 import pytest
 from dolfinx import fem
 from scipy.optimize import brentq
+from setups import SYMMETRY_AND_BATH
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.errors import ConvergenceError, InputError
@@ -29,11 +30,6 @@ from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.studies.confined_compression import confined_column, creep
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
-
-SYMMETRY_AND_BATH = [
-    bc.Displacement("x0", component=0), bc.Displacement("y0", component=1), bc.Displacement("bottom", component=2),
-    bc.Drained("x1"), bc.Drained("y1"), bc.Drained("top"),
-]
 
 
 def test_young_poisson_gives_the_lame_parameters():

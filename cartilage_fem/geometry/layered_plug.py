@@ -65,6 +65,7 @@ from cartilage_fem.geometry.quarter_cylinder import (
     QUARTER_CYLINDER_FACES,
     distribute,
     on_rank0,
+    write_msh,
 )
 
 PLUG_RADIUS = 2.75  # mm
@@ -500,21 +501,8 @@ def write_layered_plug(path: str | Path, level: str | None = "l1", *,
     Raises:
         InputError: a path not ending in .msh, or bad parameters.
     """
-    path = Path(path)
-    if path.suffix != ".msh":
-        raise InputError(f"the mesh file must end in .msh, got {path}")
     p = layered_plug_parameters(level, **parameters)
-
-    def work():
-        _build_model(p)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        gmsh.write(str(path))
-
-    on_rank0(comm, work, "layered quarter-plug")
-    if comm.rank == 0:
-        gmsh.finalize()
-    comm.barrier()
-    return path
+    return write_msh(comm, path, lambda: _build_model(p), "layered quarter-plug")
 
 
 # ---------------------------------------------------------------------------------------------

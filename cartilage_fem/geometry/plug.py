@@ -45,6 +45,7 @@ from cartilage_fem.geometry.quarter_cylinder import (
     add_quarter_cylinder,
     distribute,
     on_rank0,
+    write_msh,
 )
 
 PLUG_RADIUS = 2.75  # mm
@@ -251,21 +252,8 @@ def write_quarter_plug(path: str | Path, level: str | None = "coarse", *,
         InputError: a path not ending in .msh, or parameters that cannot make a mesh.
         RuntimeError: gmsh failed (raised on every rank).
     """
-    path = Path(path)
-    if path.suffix != ".msh":
-        raise InputError(f"the mesh file must end in .msh, got {path}")
     p = plug_parameters(level, **kwargs)
-
-    def work():
-        _build_model(p)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        gmsh.write(str(path))
-
-    on_rank0(comm, work, "quarter-plug")
-    if comm.rank == 0:
-        gmsh.finalize()
-    comm.barrier()
-    return path
+    return write_msh(comm, path, lambda: _build_model(p), "quarter-plug")
 
 
 @dataclass(frozen=True)

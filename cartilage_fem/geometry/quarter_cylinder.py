@@ -5,6 +5,8 @@ y = 0). Both the uniform mesh here and the graded indentation plug (geometry.plu
 `add_quarter_cylinder`, so their faces carry the same names and tags.
 """
 
+from pathlib import Path
+
 import gmsh
 from dolfinx.io import gmsh as gmshio
 from mpi4py import MPI
@@ -82,6 +84,30 @@ def on_rank0(comm: MPI.Comm, work, what: str) -> None:
         if comm.rank == 0:
             gmsh.finalize()
         raise RuntimeError(f"{what} mesh generation failed: {error}")
+
+
+def write_msh(comm: MPI.Comm, path, build, what: str) -> Path:
+    """Build a gmsh model on rank 0 (build(): into the current session) and write it to a .msh
+    file with its physical groups; returns the path on every rank.
+
+    Raises:
+        InputError: a path not ending in .msh.
+        RuntimeError: gmsh failed (raised on every rank).
+    """
+    path = Path(path)
+    if path.suffix != ".msh":
+        raise InputError(f"the mesh file must end in .msh, got {path}")
+
+    def work():
+        build()
+        path.parent.mkdir(parents=True, exist_ok=True)
+        gmsh.write(str(path))
+
+    on_rank0(comm, work, what)
+    if comm.rank == 0:
+        gmsh.finalize()
+    comm.barrier()
+    return path
 
 
 def distribute(comm: MPI.Comm, boundaries: dict) -> Domain:
