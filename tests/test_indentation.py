@@ -122,3 +122,19 @@ def test_a_reused_factorisation_gives_the_same_run(comm, tmp_path, monkeypatch):
 def test_a_factorisation_lag_below_one_is_refused():
     with pytest.raises(InputError, match="factorisation lag"):
         IndentationStudy(factorisation_lag=0)
+
+
+def test_a_bad_option_of_the_study_demo_is_one_line_and_status_2(capsys):
+    # Reference: argparse's convention for a usage error (exit status 2, a message on stderr),
+    # before any mesh is built; the message names the bad value and what is allowed.
+    import importlib.util
+
+    path = Path(__file__).parents[1] / "demos" / "indentation_study.py"
+    spec = importlib.util.spec_from_file_location("indentation_study_demo", path)
+    demo = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(demo)
+    with pytest.raises(SystemExit) as exit_info:
+        demo.main(["--rates", "-5"])
+    assert exit_info.value.code == 2
+    error = capsys.readouterr().err.strip().splitlines()[-1]
+    assert "indentation speed must be > 0 mm/min, got -5.0" in error and "Traceback" not in error
