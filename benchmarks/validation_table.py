@@ -19,6 +19,7 @@ QUANTITIES = (
     ("collagen_max_damage_pct", "max D_c (%)", "{:.0f}"),
     ("swelling_collagen_max_damage_pct", "max D_c after swelling (%)", "{:.1f}"),
     ("collagen_onset_compression_pct", "D_c > 0.01 onset (% compr.)", "{:.1f}"),
+    ("collagen_onset_depth_pct", "D_c > 0.01 onset depth (% height)", "{:.0f}"),
     ("collagen_onset_10_compression_pct", "D_c > 0.1 onset (% compr.)", "{:.1f}"),
     ("collagen_onset_10_depth_pct", "D_c > 0.1 onset depth (% height)", "{:.0f}"),
     ("depth_of_max_collagen_damage_pct", "depth of max D_c at end (% height)", "{:.0f}"),

@@ -3,8 +3,8 @@
 Reference: benchmarks/measured/regression_coarse_120/history.csv, the complete coarse-plug run at
 120 mm/min with the defaults (`demos/indentation_study.py --rates 120 --level coarse`; the code
 and the machine it ran on are in that directory's README). The default selection repeats its
-start, to 5 % compression (past the collagen-damage onset; ~3 min), the slow one the whole run
-(~30 min); each compares every step: the step times to 1e-12 (the same step sequence), and force, contact radius,
+start, to 10 % compression (past the collagen-damage onset at 6.5 %; ~2-3 min), the slow one the
+whole run (~10 min); each compares every step: the step times to 1e-12 (the same step sequence), and force, contact radius,
 penetration, damage maxima and damaged volumes to 1e-6 of each column's largest value.
 
 Why 1e-6: the run is deterministic; what can differ between machines is roundoff (BLAS, the
@@ -41,7 +41,7 @@ def stored_rows(until_t: float) -> dict:
     return {key: np.array([float(row[key]) for row in rows]) for key in rows[0]}
 
 
-@pytest.mark.parametrize("stop_at", [0.05, pytest.param(None, marks=pytest.mark.slow)])
+@pytest.mark.parametrize("stop_at", [0.1, pytest.param(None, marks=pytest.mark.slow)])
 def test_the_default_study_repeats_its_stored_history(comm, tmp_path, monkeypatch, stop_at):
     study = IndentationStudy(rate=120.0)
     if stop_at is not None:  # end the run after the step that reaches stop_at compression

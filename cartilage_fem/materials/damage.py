@@ -116,10 +116,10 @@ class DamageParameters:
             A lower rule keeps the averaging operator small (tetrahedra: 4 points at degree 2
             against 14 at degree 4, and the operator's nonzeros scale with the square of the point
             density); the stress then sees the damage averaged over each cell.
-        strain_reference: [choice] what the damage strains are measured from: "reference", the
-            stress-free mesh, or "swollen", the free-swollen equilibrium (fibres
-            ln(``|F a0|`` / ``|F_sw a0|``), matrix Hencky strains of F F_sw^-1). docs/model.md §9.1;
-            docs/validation.md measures the effect.
+        strain_reference: [choice] what the damage strains are measured from: "swollen" (the
+            default), the free-swollen equilibrium (fibres ln(``|F a0|`` / ``|F_sw a0|``), matrix
+            Hencky strains of F F_sw^-1), or "reference", the stress-free mesh. docs/model.md
+            §9.1; docs/validation.md measures the effect and gives the reasons for the default.
 
     Raises:
         InputError: an unknown strain_reference, thresholds not 0 < onset < failure, a length not
@@ -142,10 +142,11 @@ class DamageParameters:
     # operator's nonzeros scale with the square of the point density); the stress then sees the
     # damage averaged over each cell.
     quadrature_degree: int | None = None
-    # [choice] What the damage strains are measured from: "reference", the stress-free mesh, or
-    # "swollen", the free-swollen equilibrium (fibres ln(|F a0| / |F_sw a0|), matrix Hencky
-    # strains of F F_sw^-1). docs/model.md §9.1; docs/validation.md measures the effect.
-    strain_reference: str = "reference"
+    # [choice] What the damage strains are measured from: "swollen", the free-swollen
+    # equilibrium (fibres ln(|F a0| / |F_sw a0|), matrix Hencky strains of F F_sw^-1), or
+    # "reference", the stress-free mesh. The thresholds come from a study of loading (Hosseini
+    # et al. 2014), and the swollen reference reproduces the paper's onset (docs/validation.md).
+    strain_reference: str = "swollen"
 
     def __post_init__(self):
         if self.strain_reference not in STRAIN_REFERENCES:
