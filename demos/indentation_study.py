@@ -19,8 +19,8 @@ damaged volume fractions and maxima under the indenter, depth of the largest col
 the axis), `summary.json`, and `checkpoint/` (restart files: `--resume` skips finished rates and
 continues a stopped one). `demos/indentation_report.py <out>` then makes the table and figures.
 
-Run one rate on the coarse mesh (~12 min on one core, ~290 steps; 139 steps, 10 min with
-`--max-damage-increment 0.1`, see benchmarks/measured/README.md):
+Run one rate on the coarse mesh (~10 min on one core, 220 steps; 104 steps, 5 min with
+`--max-damage-increment 0.1`, see benchmarks/measured/profile_coarse_120):
     python demos/indentation_study.py --rates 120 --level coarse
 All four on the 5k mesh with 2 ranks:
     mpiexec -n 2 python demos/indentation_study.py --level 5k
