@@ -119,25 +119,35 @@ class FibreNetwork:
                 raise InputError(f"fibre direction {i + 1} ({d.name}) has zero length somewhere")
 
     @classmethod
-    def arcade(cls, depth: fem.Function, zones: ArcadeZones = ArcadeZones(), split_line=None) -> "FibreNetwork":
-        """The 9-fibre network of the plug.
+    def arcade(cls, depth: fem.Function, zones: ArcadeZones = ArcadeZones(), split_line=None,
+               normal=None) -> "FibreNetwork":
+        """The 9-fibre network: arcade primary fibres (Benninghoff) and 7 secondary ones.
 
         Args:
             depth: normalised depth z (0 at the surface, 1 at the bone), a Function on the mesh.
             zones: where the primary fibres turn (ArcadeZones; the paper's by default).
-            split_line: a UFL unit vector field in the surface plane (default: radial about the
-                z axis).
+            split_line: the split-line direction, a UFL vector field (default: radial about the
+                z axis); with a normal, its projection on the local tangent plane is used.
+            normal: the local normal of the layer, a UFL unit vector field pointing to the
+                surface (e.g. geometry.depth.surface_normal of a Laplace depth); default e_z,
+                the flat plug.
 
         Returns:
-            The network, the 2 primary fibres ±sin(theta) e_split + cos(theta) e_z first, then the
-            7 secondary ones along SECONDARY_DIRECTIONS.
+            The network, the 2 primary fibres ±sin(theta) e_split + cos(theta) n first (n the
+            normal, e_split the split line in the tangent plane), then the 7 secondary ones
+            along SECONDARY_DIRECTIONS.
         """
         msh = depth.function_space.mesh
         V = fem.functionspace(msh, ("Lagrange", 1, (3,)))
         e_split = radial_direction(msh) if split_line is None else split_line
-        e_z = ufl.as_vector([0.0, 0.0, 1.0])
+        if normal is None:
+            n = ufl.as_vector([0.0, 0.0, 1.0])
+        else:
+            n = normal
+            tangent = e_split - ufl.dot(e_split, n) * n
+            e_split = tangent / ufl.sqrt(ufl.dot(tangent, tangent))
         theta = zones.angle(depth)
-        primary = [ufl.sin(theta) * e_split + ufl.cos(theta) * e_z, -ufl.sin(theta) * e_split + ufl.cos(theta) * e_z]
+        primary = [ufl.sin(theta) * e_split + ufl.cos(theta) * n, -ufl.sin(theta) * e_split + ufl.cos(theta) * n]
         directions = [fem.Function(V, name=f"fibre_{i + 1}") for i in range(2 + len(SECONDARY_DIRECTIONS))]
         for f, expr in zip(directions, primary):
             f.interpolate(fem.Expression(expr, V.element.interpolation_points))
