@@ -56,12 +56,18 @@ class Checkpoint:
     Args:
         directory: where the files go (created on the first save).
         problem: the BiphasicProblem whose state is saved and loaded.
+        extra: named Functions saved and restored besides the problem's state (e.g. a
+            back-computed composition, which the state does not hold).
     """
 
-    def __init__(self, directory: str | Path, problem):
+    def __init__(self, directory: str | Path, problem, extra: dict | None = None):
         self.directory = Path(directory)
         self.problem = problem
+        self.extra = dict(extra or {})  # name -> Function saved and restored besides the state
         self._comm = problem.domain.mesh.comm
+
+    def _arrays(self) -> dict:
+        return {**self.problem.state(), **{f"extra_{name}": f.x.array for name, f in self.extra.items()}}
 
     @property
     def _rank_file(self) -> Path:
@@ -89,7 +95,7 @@ class Checkpoint:
                 self._meta_file.unlink()  # the rank files are about to change
         self._comm.barrier()
         partial = self._rank_file.with_suffix(".partial.npz")
-        np.savez(partial, **self.problem.state())
+        np.savez(partial, **self._arrays())
         os.replace(partial, self._rank_file)
         self._comm.barrier()
         if self._comm.rank == 0:
@@ -113,8 +119,12 @@ class Checkpoint:
         meta = self._comm.bcast(json.loads(self._meta_file.read_text()) if self._comm.rank == 0 else None)
         with np.load(self._rank_file) as saved:
             arrays = {key: saved[key] for key in saved.files}
-        if any_rank(self._comm, not self.problem.state_fits(arrays)):
+        extra_fits = all(arrays.get(f"extra_{name}", np.zeros(0)).shape == f.x.array.shape
+                         for name, f in self.extra.items())
+        if any_rank(self._comm, not (self.problem.state_fits(arrays) and extra_fits)):
             raise InputError(f"checkpoint {self.directory} does not fit this problem (another mesh, "
                              "discretisation or material?)")
         self.problem.load_state(arrays)
+        for name, f in self.extra.items():
+            f.x.array[:] = arrays[f"extra_{name}"]
         return meta

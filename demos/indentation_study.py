@@ -79,6 +79,9 @@ def parse_arguments(argv=None):
     parser.add_argument("--resume", action="store_true",
                         help="skip rates already finished in --out and continue a stopped one from its "
                              "checkpoint (same mesh and number of ranks)")
+    parser.add_argument("--swollen-cache", type=Path, default=None,
+                        help="directory of free-swollen states, reused by every run of the same mesh and "
+                             "model (default: <out>/swollen; 'none' to swell every time)")
     parser.add_argument("--log-level", default="INFO", help="DEBUG shows every time step")
     return parser, parser.parse_args(argv)
 
@@ -104,7 +107,8 @@ def main(argv=None):
         parser.error(str(error))  # one line and exit status 2, before any work
     configure_logging(args.log_level)
     comm = MPI.COMM_WORLD
-    summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, resume=args.resume)
+    cache = None if str(args.swollen_cache) == "none" else (args.swollen_cache or args.out / "swollen")
+    summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, resume=args.resume, swollen_cache=cache)
                  for study in studies]
     write_json(args.out / "summary.json", summaries, comm)
     if comm.rank == 0:

@@ -16,9 +16,16 @@ from mpi4py import MPI
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import create_box
 from cartilage_fem.geometry.plug import quarter_plug
+from cartilage_fem.materials import DamageParameters
 from cartilage_fem.solver import NewtonSolver
 from cartilage_fem.studies.indentation import IndentationStudy, build, run_study
 from cartilage_fem.studies.indentation_report import history_columns
+
+
+# The shallow runs below compare two ways of computing the same run and must cover damage: with
+# the damage strains measured from the stress-free mesh it starts at ~1 % compression (from the
+# swollen state, the default, only at ~6.5 %).
+EARLY_DAMAGE = DamageParameters(strain_reference="reference")
 
 
 def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_path):
@@ -72,7 +79,7 @@ def test_coarse_indentation_is_independent_of_the_number_of_ranks():
     # sequence is the same (the history has as many rows): forces, contact radii and damage may
     # differ by the last Newton correction only (< 1e-6 relative, asserted).
     world = MPI.COMM_WORLD
-    study = IndentationStudy(rate=120.0, indentation_depth=0.03, min_steps=3)
+    study = IndentationStudy(rate=120.0, indentation_depth=0.03, min_steps=3, damage=EARLY_DAMAGE)
     shared = Path(world.bcast(tempfile.mkdtemp() if world.rank == 0 else None))
     run_study(study, shared, world)
     alone = Path(tempfile.mkdtemp())
@@ -92,7 +99,7 @@ def test_a_reused_factorisation_gives_the_same_run(comm, tmp_path, monkeypatch):
     # sequence) are those of exact solves: results agree to the Newton tolerance (1e-7 asserted).
     # That the lag is in force shows in the linear iterations: one per Newton iteration with a
     # fresh LU, more where GMRES works with an old one.
-    small = IndentationStudy(rate=120.0, indentation_depth=0.04, min_steps=8)
+    small = IndentationStudy(rate=120.0, indentation_depth=0.04, min_steps=8, damage=EARLY_DAMAGE)
     counts = {"newton": 0, "linear": 0}
     solve = NewtonSolver.solve
 

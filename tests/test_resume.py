@@ -7,6 +7,7 @@ equal the unbroken one to roundoff (asserted to 1e-9 relative). A small plug (40
 this fast.
 """
 
+import dataclasses
 import json
 
 import numpy as np
@@ -16,10 +17,14 @@ from cartilage_fem.studies import indentation
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry.plug import quarter_plug
 from cartilage_fem.io import ScalarHistory
+from cartilage_fem.materials import DamageParameters
 from cartilage_fem.studies.indentation import IndentationStudy, run_study
 from cartilage_fem.studies.indentation_report import history_columns
 
-STUDY = IndentationStudy(rate=120.0, indentation_depth=0.04, min_steps=8)
+# Damage strains from the stress-free mesh: at 4 % compression only they damage (the swollen
+# reference starts at ~6.5 %), and the state carried over must include damage.
+STUDY = IndentationStudy(rate=120.0, indentation_depth=0.04, min_steps=8,
+                         damage=DamageParameters(strain_reference="reference"))
 
 
 def small_plug(comm):
@@ -91,3 +96,26 @@ def test_a_history_that_cannot_be_read_stops_every_rank(comm, tmp_path):
     missing = comm.bcast(str(tmp_path / "history.csv"))
     with pytest.raises(FileNotFoundError):
         ScalarHistory(missing, ["t_s"], comm, keep_until=("t_s", 1.0))
+
+
+def test_a_saved_swollen_state_starts_another_rate_as_its_own_swelling_would(comm, tmp_path, monkeypatch):
+    # Reference: the same study (another rate) swelling by itself; the saved state holds all of
+    # it (the mixed state, the internal variables, the back-computed composition), so the two
+    # histories agree to roundoff (1e-12 relative asserted). A change of the model is a new state.
+    cache = tmp_path / "swollen"
+    run_study(STUDY, tmp_path / "first", comm, domain=small_plug(comm), swollen_cache=cache)
+    other_rate = dataclasses.replace(STUDY, rate=60.0)
+    fresh = run_study(other_rate, tmp_path / "fresh", comm, domain=small_plug(comm))
+
+    monkeypatch.setattr(indentation, "swell_to_equilibrium", lambda *a, **k: pytest.fail("swelled again"))
+    reused = run_study(other_rate, tmp_path / "reused", comm, domain=small_plug(comm), swollen_cache=cache)
+    assert reused["swelling"] == fresh["swelling"] and reused["indenter_touch_z_mm"] == fresh["indenter_touch_z_mm"]
+    a, b = history_columns(tmp_path / "fresh"), history_columns(tmp_path / "reused")
+    assert a["collagen_max_damage"][-1] > 0
+    for key in ("t_s", "force_N", "contact_radius_mm", "collagen_max_damage", "surface_z_on_axis_mm"):
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-12, atol=1e-14 * np.abs(a[key]).max(), err_msg=key)
+
+    monkeypatch.undo()
+    stiffer = dataclasses.replace(STUDY, parameters=STUDY.parameters.with_overrides({"E1": 5.0}))
+    run_study(stiffer, tmp_path / "stiffer", comm, domain=small_plug(comm), swollen_cache=cache)
+    assert len([p for p in cache.iterdir() if p.is_dir()]) == 2

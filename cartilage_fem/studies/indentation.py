@@ -10,6 +10,7 @@ material is the full FRPVES model with non-local damage.
 One run goes build → swell → restore or start → step → record → summarise (`run_study`).
 """
 
+import hashlib
 import json
 import logging
 import time
@@ -224,7 +225,8 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     return IndentationSetup(problem, indenter, supports + [bc.Drained("top")])
 
 
-def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: bool = False) -> dict:
+def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: bool = False,
+              swollen_cache: Path | None = None) -> dict:
     """Swell, indent, and write solution.xdmf, history.csv (per step) and summary.json into out.
 
     Args:
@@ -234,6 +236,8 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
         domain: a mesh of your own (build()), else the study's quarter plug.
         resume: return a finished run's summary without work, or continue a stopped one from
             its checkpoint (same mesh and number of ranks).
+        swollen_cache: a directory of free-swollen states (see swell): a run whose mesh and
+            model match a saved one starts from it instead of swelling again.
 
     Returns:
         The summary, also in out/summary.json. It holds every setting, the output times, the touch
@@ -260,15 +264,10 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 
     setup = build(study, comm, domain)  # build
     problem = setup.problem
-    logger.info("indentation at %g mm/min: %d cells on %d rank(s); free swelling", study.rate,
+    logger.info("indentation at %g mm/min: %d cells on %d rank(s)", study.rate,
                 problem.domain.mesh.topology.index_map(3).size_global, comm.size)
-    swollen = swell_to_equilibrium(problem, setup.swelling_conditions, tolerance=1e-6)  # swell
-    touch = np.array([0.0, 0.0, study.thickness + surface_displacement_on_axis(problem, study)[2]])
-    # the damage of the swollen state (none with strain_reference "swollen"), under the indenter
-    swelling_damage = problem.solid.damage.summary(region=under_indenter(study))
-    logger.info("  swollen: J in [%.4f, %.4f]; max D_c %.3f, max D_m %.3f under the indenter",
-                *swollen.volume_ratio_range, swelling_damage["collagen_max_damage"],
-                swelling_damage["matrix_max_damage"])
+    swelling = swell(study, setup, swollen_cache)  # swell
+    touch = np.array([0.0, 0.0, swelling["touch_z_mm"]])
     problem.contacts[0].set_origin(touch)
     problem.contacts[0].engage(True)
     problem.set_time(0.0, 1.0)
@@ -284,7 +283,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
         out.mkdir(parents=True, exist_ok=True)
     summary = {"study": asdict(study), "output_times_s": study.output_times, "indenter_touch_z_mm": touch[2],
                "damaged_threshold": study.damage.damaged_threshold, "ranks": comm.size,
-               "swelling": {"volume_ratio_range": swollen.volume_ratio_range, **swelling_damage}, "complete": False}
+               "swelling": swelling["summary"], "complete": False}
     write_json(summary_file, summary, comm)
 
     recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored)
@@ -301,6 +300,58 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
                    **{k: last[k] for k in HISTORY_COLUMNS if k != "newton_iterations"})
     write_json(summary_file, summary, comm)
     return summary
+
+
+# Settings that do not change the free-swollen state (the indenter is not there yet)
+LOADING_SETTINGS = ("rate", "indentation_depth", "penalty", "augmentations", "penetration_tolerance", "min_steps",
+                    "factorisation_lag")
+DAMAGE_STEP_SETTINGS = ("max_increment", "snapback_time_step", "damaged_threshold")
+
+
+def swelling_key(study: IndentationStudy, problem) -> str:
+    """A name for the free-swollen state of a study: a hash of every setting that shapes it (the
+    mesh, Table 1, the damage model, the number of ranks), not of the loading."""
+    settings = {k: v for k, v in asdict(study).items() if k not in LOADING_SETTINGS}
+    settings["damage"] = {k: v for k, v in settings["damage"].items() if k not in DAMAGE_STEP_SETTINGS}
+    msh = problem.domain.mesh
+    x = msh.geometry.x[: msh.geometry.index_map().size_local]
+    settings["mesh"] = [msh.topology.index_map(3).size_global, msh.geometry.index_map().size_global,
+                        *(round(msh.comm.allreduce(float(x[:, i].sum())), 9) for i in range(3))]
+    settings["ranks"] = msh.comm.size
+    return hashlib.sha256(json.dumps(settings, sort_keys=True, default=str).encode()).hexdigest()[:16]
+
+
+def swell(study: IndentationStudy, setup: IndentationSetup, cache: Path | None = None) -> dict:
+    """Bring the study's problem to its free-swollen state: by free swelling, or, with a cache
+    directory that holds the state for the same mesh and model (swelling_key), by loading it
+    (the state, the back-computed composition and what the swelling reported).
+
+    Returns:
+        {"touch_z_mm": z of the swollen surface on the axis, where the indenter touches;
+        "summary": the swollen state's J range and damage under the indenter}.
+    """
+    problem = setup.problem
+    composition = problem.solid.composition
+    saved = None if cache is None else Checkpoint(
+        Path(cache) / swelling_key(study, problem), problem,
+        extra={"fluid_fraction": composition.fluid_fraction,
+               "fixed_charge_density": composition.fixed_charge_density})
+    if saved is not None and saved.exists():
+        meta = saved.load()
+        problem.measure_displacements_from_current_state()
+        logger.info("  free-swollen state from %s", saved.directory)
+        return {"touch_z_mm": meta["touch_z_mm"], "summary": meta["summary"]}
+    logger.info("  free swelling")
+    swollen = swell_to_equilibrium(problem, setup.swelling_conditions, tolerance=1e-6)
+    touch_z = study.thickness + surface_displacement_on_axis(problem, study)[2]
+    # the damage of the swollen state (none with strain_reference "swollen"), under the indenter
+    damage = problem.solid.damage.summary(region=under_indenter(study))
+    logger.info("  swollen: J in [%.4f, %.4f]; max D_c %.3f, max D_m %.3f under the indenter",
+                *swollen.volume_ratio_range, damage["collagen_max_damage"], damage["matrix_max_damage"])
+    summary = {"volume_ratio_range": list(swollen.volume_ratio_range), **damage}
+    if saved is not None:
+        saved.save(0.0, 0.0, touch_z_mm=float(touch_z), summary=summary)
+    return {"touch_z_mm": float(touch_z), "summary": summary}
 
 
 def under_indenter(study: IndentationStudy):
