@@ -4,8 +4,9 @@ Reference: benchmarks/measured/regression_coarse_120/history.csv, the complete c
 120 mm/min with the defaults (`demos/indentation_study.py --rates 120 --level coarse`; the code
 and the machine it ran on are in that directory's README). The default selection repeats its
 start, to 10 % compression (past the collagen-damage onset at 6.5 %; ~2-3 min), the slow one the
-whole run (~10 min); each compares every step: the step times to 1e-12 (the same step sequence), and force, contact radius,
-penetration, damage maxima and damaged volumes to 1e-6 of each column's largest value.
+whole run (~10 min); each compares every step: the step times to 1e-12 (the same step
+sequence), and force, contact radius, penetration, damage maxima and damaged volumes to 1e-6 of
+each column's largest value.
 
 Why 1e-6: the run is deterministic; what can differ between machines is roundoff (BLAS, the
 vector instructions the kernels are compiled for, MUMPS' pivoting), which Newton's tolerance
