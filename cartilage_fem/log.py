@@ -12,6 +12,7 @@ import sys
 from mpi4py import MPI
 
 LOGGER_NAME = "cartilage_fem"
+LOG_LEVELS = ("DEBUG", "INFO", "WARNING", "ERROR")
 logging.getLogger(LOGGER_NAME).addHandler(logging.NullHandler())
 
 

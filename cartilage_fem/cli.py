@@ -1,0 +1,92 @@
+"""The `cartilage-fem` command: run a study from its configuration file, report on its results,
+write a mesh::
+
+    cartilage-fem run study.toml                  (also under mpiexec -n N)
+    cartilage-fem report results/indentation      table.md/.csv and the figures
+    cartilage-fem mesh --level 10k --out plug.msh (or --layered l3)
+
+A bad input (configuration key, value, file) prints one line naming it and exits with status 2,
+before any mesh is built.
+"""
+
+import argparse
+import logging
+import sys
+from pathlib import Path
+
+from mpi4py import MPI
+
+from cartilage_fem.errors import InputError
+from cartilage_fem.geometry import read_gmsh, write_layered_plug, write_quarter_plug
+from cartilage_fem.io import write_json
+from cartilage_fem.log import configure_logging
+from cartilage_fem.studies.config import load_config, resolved
+from cartilage_fem.studies.indentation import run_study
+from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
+
+logger = logging.getLogger(__name__)
+
+
+def run(args) -> int:
+    """Every rate of the configuration, one after the other; the resolved configuration first."""
+    config = load_config(args.config)
+    comm = MPI.COMM_WORLD
+    configure_logging(config.log_level)
+    domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
+    write_json(config.directory / "config.json", resolved(config), comm)
+    for study in config.studies:
+        run_study(study, config.directory / f"rate_{study.rate:g}", comm, domain=domain,
+                  resume=config.resume or args.resume, swollen_cache=config.swollen_cache)
+    return 0
+
+
+def report(args) -> int:
+    if not find_rate_dirs(args.results):
+        raise InputError(f"{args.results}: no rate_<r> directories of a study")
+    rows = write_report(args.results, figures=args.figures)
+    print(markdown_table(rows), end="")
+    return 0
+
+
+def mesh(args) -> int:
+    if args.layered:
+        path = write_layered_plug(args.out, args.layered)
+    else:
+        path = write_quarter_plug(args.out, args.level, cell_type=args.cell_type)
+    print(path)
+    return 0
+
+
+def parser() -> argparse.ArgumentParser:
+    main_parser = argparse.ArgumentParser(prog="cartilage-fem", description=__doc__.splitlines()[0])
+    commands = main_parser.add_subparsers(dest="command", required=True)
+    run_parser = commands.add_parser("run", help="run the study of a configuration file")
+    run_parser.add_argument("config", type=Path, help="the study's TOML file")
+    run_parser.add_argument("--resume", action="store_true", help="skip finished rates, continue a stopped one")
+    run_parser.set_defaults(action=run)
+    report_parser = commands.add_parser("report", help="table and figures of a study's results")
+    report_parser.add_argument("results", type=Path, help="the study's output directory (holds rate_<r>/)")
+    report_parser.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True)
+    report_parser.set_defaults(action=report)
+    mesh_parser = commands.add_parser("mesh", help="write a quarter-plug mesh to a .msh file")
+    mesh_parser.add_argument("--level", default="coarse", help="graded tetrahedra: coarse, 5k, 10k, 20k")
+    mesh_parser.add_argument("--cell-type", default="tetrahedron", choices=["tetrahedron", "hexahedron"])
+    mesh_parser.add_argument("--layered", choices=["l1", "l2", "l3"], help="layered hexahedra instead")
+    mesh_parser.add_argument("--out", type=Path, required=True, help="the .msh file")
+    mesh_parser.set_defaults(action=mesh)
+    return main_parser
+
+
+def main(argv=None) -> int:
+    """The command line; returns the exit status (2 for bad input, with one line on stderr)."""
+    args = parser().parse_args(argv)
+    try:
+        return args.action(args)
+    except InputError as error:
+        if MPI.COMM_WORLD.rank == 0:
+            print(f"cartilage-fem: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,165 @@
+"""Indentation studies from a TOML file: the mesh, material, damage, loading, solver and outputs in
+one place, every key checked before any mesh is built::
+
+    [study]                 # IndentationStudy's settings, and the rates to run (mm/min)
+    rates = [5, 15, 60, 120]
+    level = "coarse"        # or mesh = "my_plug.msh" (facet groups bottom, top, lateral, symmetry_x/y)
+    [material]              # any Table 1 parameter (FRPVESParameters), e.g. E1 = 5.0
+    [damage]                # any DamageParameters field, e.g. strain_reference = "reference";
+                            # length = "none" for local damage
+    [output]
+    directory = "results/indentation"
+    swollen_cache = "results/indentation/swollen"   # "none": swell every run
+    resume = false
+    log_level = "INFO"
+
+An unknown section or key, a value of the wrong type or out of range each give one InputError
+naming the key, the value and what is allowed. `demos/indentation_study.toml` is the paper's
+study; `resolved` gives the whole configuration with the defaults filled in, which the command
+writes beside the results.
+"""
+
+import dataclasses
+import tomllib
+import types
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from cartilage_fem.errors import InputError
+from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
+from cartilage_fem.geometry.plug import CELL_TYPES, LEVELS
+from cartilage_fem.log import LOG_LEVELS
+from cartilage_fem.materials.damage import DamageParameters
+from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
+from cartilage_fem.studies.indentation import PAPER_RATES, IndentationStudy
+
+STUDY_KEYS = [f.name for f in fields(IndentationStudy) if f.name not in ("rate", "parameters", "damage")]
+OUTPUT_DEFAULTS = {"directory": "results/indentation", "swollen_cache": "", "resume": False, "log_level": "INFO"}
+
+
+@dataclass(frozen=True)
+class StudyConfig:
+    """A checked configuration: one IndentationStudy per rate, the mesh file (or None for the
+    study's own plug) and the output settings."""
+
+    studies: list
+    mesh: Path | None
+    directory: Path
+    swollen_cache: Path | None
+    resume: bool
+    log_level: str
+
+
+def load_config(path: str | Path) -> StudyConfig:
+    """Read and check a study configuration file.
+
+    Raises:
+        InputError: an unreadable file, or a section, key or value that is not allowed (the
+            message names it and what is allowed).
+    """
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except FileNotFoundError:
+        raise InputError(f"{path}: no such configuration file") from None
+    except tomllib.TOMLDecodeError as error:
+        raise InputError(f"{path}: not valid TOML ({error})") from None
+    return parse_config(data, base=path.parent)
+
+
+def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
+    """Check a configuration already read from TOML; relative paths are taken from base."""
+    sections = {"study", "material", "damage", "output"}
+    for name, value in data.items():
+        if name not in sections:
+            raise InputError(f"unknown section [{name}]; allowed: {sorted(sections)}")
+        if not isinstance(value, dict):
+            raise InputError(f"[{name}] must be a table of keys, got {value!r}")
+    study = dict(data.get("study", {}))
+    rates = study.pop("rates", list(PAPER_RATES))
+    mesh = study.pop("mesh", None)
+    if not isinstance(rates, list) or not rates or not all(_is_number(r) for r in rates):
+        raise InputError(f"study.rates must be a non-empty list of speeds in mm/min, got {rates!r}")
+    if mesh is not None and not isinstance(mesh, str):
+        raise InputError(f"study.mesh must be the path of a .msh file, got {mesh!r}")
+    settings = _checked("study", study, {f.name: f for f in fields(IndentationStudy) if f.name in STUDY_KEYS})
+    _check_mesh_choice(settings, mesh, base)
+    material = _build("material", FRPVESParameters, data.get("material", {}), TABLE_1)
+    damage = _build("damage", DamageParameters, data.get("damage", {}), DamageParameters())
+    try:
+        base_study = IndentationStudy(parameters=material, damage=damage, **settings)
+        studies = [dataclasses.replace(base_study, rate=float(rate)) for rate in rates]
+    except InputError as error:
+        raise InputError(f"[study]: {error}") from None
+    output = {**OUTPUT_DEFAULTS, **_checked("output", data.get("output", {}), OUTPUT_DEFAULTS)}
+    if output["log_level"].upper() not in LOG_LEVELS:
+        raise InputError(f"output.log_level = {output['log_level']!r}; allowed: {list(LOG_LEVELS)}")
+    directory = base / output["directory"]
+    cache = output["swollen_cache"]
+    swollen_cache = None if cache == "none" else (base / cache if cache else directory / "swollen")
+    return StudyConfig(studies, None if mesh is None else base / mesh, directory, swollen_cache,
+                       output["resume"], output["log_level"].upper())
+
+
+def resolved(config: StudyConfig) -> dict:
+    """The whole configuration with every default filled in (JSON-writable)."""
+    first = config.studies[0]
+    study = {k: v for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
+    study.update(rates=[s.rate for s in config.studies], mesh=None if config.mesh is None else str(config.mesh))
+    return {"study": study, "material": dataclasses.asdict(first.parameters),
+            "damage": {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first.damage).items()},
+            "output": {"directory": str(config.directory),
+                       "swollen_cache": "none" if config.swollen_cache is None else str(config.swollen_cache),
+                       "resume": config.resume, "log_level": config.log_level}}
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, int | float) and not isinstance(value, bool)
+
+
+def _checked(section: str, values: dict, allowed: dict) -> dict:
+    """values with every key known and of its field's type (a number where a float is asked)."""
+    checked = {}
+    for key, value in values.items():
+        if key not in allowed:
+            raise InputError(f"unknown key {section}.{key}; allowed: {sorted(allowed)}")
+        kind = allowed[key].type if isinstance(allowed[key], dataclasses.Field) else type(allowed[key])
+        checked[key] = _converted(f"{section}.{key}", value, kind)
+    return checked
+
+
+def _converted(name: str, value, kind):
+    """value as a kind (float, int, str, bool, or X | None where the string "none" is None)."""
+    if isinstance(kind, types.UnionType):
+        if value == "none":
+            return None
+        kind = next(k for k in kind.__args__ if k is not type(None))
+    if kind is float and _is_number(value):
+        return float(value)
+    if kind is int and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if kind in (str, bool) and isinstance(value, kind):
+        return value
+    raise InputError(f"{name} = {value!r}: expected a {kind.__name__}")
+
+
+def _build(section: str, cls, values: dict, default):
+    """A dataclass of section's values over its defaults, every key and value checked."""
+    checked = _checked(section, values, {f.name: f for f in fields(cls)})
+    try:
+        return dataclasses.replace(default, **checked)
+    except InputError as error:
+        raise InputError(f"[{section}]: {error}") from None
+
+
+def _check_mesh_choice(settings: dict, mesh: str | None, base: Path) -> None:
+    level, cell_type = settings.get("level", "coarse"), settings.get("cell_type", "tetrahedron")
+    if mesh is not None:
+        if not (base / mesh).is_file():
+            raise InputError(f"study.mesh = {mesh!r}: no such file")
+        return
+    known = sorted(LEVELS) + sorted(LAYERED_LEVELS)
+    if level not in known:
+        raise InputError(f"study.level = {level!r}; allowed: {known} (or study.mesh = a .msh file)")
+    if cell_type not in CELL_TYPES:
+        raise InputError(f"study.cell_type = {cell_type!r}; allowed: {list(CELL_TYPES)}")
