@@ -6,6 +6,7 @@ history in test_regression.py.
 """
 
 import dataclasses
+import logging
 import tempfile
 from pathlib import Path
 
@@ -28,11 +29,16 @@ from cartilage_fem.studies.indentation_report import history_columns
 EARLY_DAMAGE = DamageParameters(strain_reference="reference")
 
 
-def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_path):
+def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_path, caplog):
     # What a run leaves behind (the numbers are checked in test_regression.py): a row per step,
-    # the fields at t = 0 and the output times, a complete summary.
+    # the fields at t = 0 and the output times, a complete summary; and, not on a terminal, one
+    # progress line per output time (every step at DEBUG).
     study = IndentationStudy(rate=120.0, indentation_depth=0.03, min_steps=3)
-    summary = run_study(study, tmp_path, comm)
+    with caplog.at_level(logging.DEBUG, logger="cartilage_fem"):
+        summary = run_study(study, tmp_path, comm)
+    progress = [r for r in caplog.records if r.name == "cartilage_fem.progress"]
+    assert len(progress) == summary["steps"]
+    assert len([r for r in progress if r.levelno == logging.INFO]) == len(study.output_times)
     assert summary["complete"] and summary["indentation_mm"] == pytest.approx(0.03)
     assert summary["output_times_s"] == pytest.approx(study.output_times)
     rows = history_columns(tmp_path)

@@ -119,3 +119,33 @@ def test_a_saved_swollen_state_starts_another_rate_as_its_own_swelling_would(com
     stiffer = dataclasses.replace(STUDY, parameters=STUDY.parameters.with_overrides({"E1": 5.0}))
     run_study(stiffer, tmp_path / "stiffer", comm, domain=small_plug(comm), swollen_cache=cache)
     assert len([p for p in cache.iterdir() if p.is_dir()]) == 2
+
+
+def test_ctrl_c_leaves_the_last_accepted_step_resumable(comm, tmp_path, monkeypatch):
+    # Reference: the unbroken run. Ctrl-C in the middle of a step (here: as the 5th Newton solve
+    # starts) restores the last accepted step and checkpoints it, so the resumed run has the
+    # unbroken history (1e-9 relative, as for a power cut).
+    from cartilage_fem.problem import BiphasicProblem
+
+    unbroken = run_study(STUDY, tmp_path / "unbroken", comm, domain=small_plug(comm))
+    solve, calls = BiphasicProblem.solve, []
+
+    def solve_until_ctrl_c(self):
+        if self.contacts[0].engaged.value == 1.0:  # indenting (not swelling)
+            calls.append(1)
+            if len(calls) == 5:
+                raise KeyboardInterrupt
+        return solve(self)
+
+    monkeypatch.setattr(BiphasicProblem, "solve", solve_until_ctrl_c)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(STUDY, tmp_path / "stopped", comm, domain=small_plug(comm))
+    monkeypatch.setattr(BiphasicProblem, "solve", solve)
+    written = history_columns(tmp_path / "stopped")["t_s"]
+    meta = json.loads((tmp_path / "stopped" / "checkpoint" / "meta.json").read_text())
+    assert meta["t"] == pytest.approx(written[-1], rel=1e-14) and meta["steps"] == written.size
+    resumed = run_study(STUDY, tmp_path / "stopped", comm, domain=small_plug(comm), resume=True)
+    assert resumed["steps"] == unbroken["steps"]
+    a, b = history_columns(tmp_path / "unbroken"), history_columns(tmp_path / "stopped")
+    for key in ("t_s", "force_N", "collagen_max_damage"):
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-12 * np.abs(a[key]).max(), err_msg=key)

@@ -34,6 +34,7 @@ from cartilage_fem.materials.frpves import FRPVESMaterial
 from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem, Discretisation
+from cartilage_fem.progress import RunProgress
 from cartilage_fem.solver import reused_factorisation_options
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
@@ -289,8 +290,15 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored)
     stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.ramp_time / study.min_steps,
                             dt_min=1e-6 * study.ramp_time)
-    steps = run(problem, study.ramp_time, stepping, output_times=study.output_times, on_step=recorder,
-                t_start=done["t"])  # step, record
+    try:
+        steps = run(problem, study.ramp_time, stepping, output_times=study.output_times, on_step=recorder,
+                    t_start=done["t"])  # step, record
+    except KeyboardInterrupt:  # Ctrl-C: keep the last accepted step resumable
+        if recorder.last is not None:
+            problem.restore()
+            recorder.save_checkpoint()
+        recorder.close()
+        raise
     last = recorder.close()
 
     summary.update(complete=True, steps=done["steps"] + len(steps),  # summarise
@@ -430,6 +438,8 @@ class StepRecorder:
         if not append:
             self.xdmf.write(0.0)
         self.newton_iterations = done["newton_iterations"]  # running total
+        self.last = None  # the StepInfo of the last accepted step
+        self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.ramp_time, self.comm)
         points = self.damage.Q.tabulate_dof_coordinates()[: self.damage.Q.dofmap.index_map.size_local]
         self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.indenter_radius  # owned points
         self._axis_heights = points[self._on_axis, 2]
@@ -462,15 +472,21 @@ class StepRecorder:
                             **{f"{key}_contact": value for key, value in in_contact.items()})
         if info.is_output_time:
             self.xdmf.write(info.t)
+        self.last = info
         if info.is_output_time or info.step % CHECKPOINT_EVERY == 0:
-            self.checkpoint.save(info.t, info.next_dt, steps=self.done["steps"] + info.step,
-                                 newton_iterations=self.newton_iterations,
-                                 wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
+            self.save_checkpoint()
         cut = f" ({info.cutbacks} cut-backs)" if info.cutbacks else ""
-        logger.info("  t = %.4g s  indentation %.3f mm  force %.3g N  penetration %.2g mm  Newton %d%s  "
-                    "D_c max %.3f  D_m max %.3f", info.t, indentation, self.history.rows[-1]["force_N"],
-                    penetration, info.newton_iterations, cut, summary["collagen_max_damage"],
-                    summary["matrix_max_damage"])
+        self.progress.update(info.t, f"t = {info.t:.4g} s  indentation {indentation:.3f} mm  force "
+                             f"{self.history.rows[-1]['force_N']:.3g} N  penetration {penetration:.2g} mm  Newton "
+                             f"{info.newton_iterations}{cut}  D_c max {summary['collagen_max_damage']:.3f}  D_m max "
+                             f"{summary['matrix_max_damage']:.3f}", info.is_output_time)
+
+    def save_checkpoint(self) -> None:
+        """A checkpoint of the last accepted step (collective)."""
+        info = self.last
+        self.checkpoint.save(info.t, info.next_dt, steps=self.done["steps"] + info.step,
+                             newton_iterations=self.newton_iterations,
+                             wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
 
     def close(self) -> dict:
         """Close the files; the last history row.
@@ -478,6 +494,7 @@ class StepRecorder:
         Returns:
             The last history.csv row (a dict).
         """
+        self.progress.close()
         self.xdmf.close()
         self.history.close()
         return self.history.rows[-1]
