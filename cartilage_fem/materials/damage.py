@@ -176,6 +176,7 @@ class Damage:
         matrix_strain: the local Eq. 12 strain of the last accepted state (an output: what drives
             D_m).
         F_sw: the free-swollen deformation gradient, with strain_reference "swollen" (else None).
+        points: the reference coordinates of the owned damage points (mm), (n, 3).
         averaging: the Eq. 10 operator (NonlocalAverage), None for local damage.
     """
 
@@ -216,6 +217,8 @@ class Damage:
         self.matrix_strain = fem.Function(self._scalar, name="matrix_deviatoric_strain")
         self._trial_matrix_strain = None
         self.point_volumes = point_volumes(self._scalar)  # owned points
+        # reference coordinates of the owned points (n, 3): the regions of summary()
+        self.points = self._scalar.tabulate_dof_coordinates()[: self._scalar.dofmap.index_map.size_local]
         self.F_sw = None  # the free-swollen deformation gradient, with strain_reference "swollen"
         if self.parameters.strain_reference == "swollen":
             self.F_sw = fem.Function(quadrature_space(msh, quadrature_degree, (3, 3)), name="swollen_F")
@@ -431,7 +434,7 @@ class Damage:
         V = self.point_volumes[:owned]
         mask = np.ones(owned, dtype=bool)
         if region is not None:
-            mask = np.asarray(region(self._scalar.tabulate_dof_coordinates()[:owned].T), dtype=bool)
+            mask = np.asarray(region(self.points.T), dtype=bool)
         comm = self.Q.mesh.comm
         total = global_sum(comm, V[mask])
         result = {}

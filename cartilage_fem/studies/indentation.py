@@ -440,7 +440,7 @@ class StepRecorder:
         self.newton_iterations = done["newton_iterations"]  # running total
         self.last = None  # the StepInfo of the last accepted step
         self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.ramp_time, self.comm)
-        points = self.damage.Q.tabulate_dof_coordinates()[: self.damage.Q.dofmap.index_map.size_local]
+        points = self.damage.points
         self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.indenter_radius  # owned points
         self._axis_heights = points[self._on_axis, 2]
 
