@@ -110,6 +110,7 @@ class BiphasicProblem:
     Attributes:
         w: the mixed state (u, p) of the current iterate (u in mm, p in MPa).
         w_n: the state of the last converged step.
+        w_nm1: the state of the converged step before it (for predict).
         t: the time Constant (s).
         dt: the time-step Constant (s).
         deformation_gradient: F of the current iterate (UFL).
@@ -150,6 +151,10 @@ class BiphasicProblem:
         self.W = fem.functionspace(msh, basix.ufl.mixed_element([P_u, P_p]))
         self.w = fem.Function(self.W, name="state")
         self.w_n = fem.Function(self.W, name="state_previous")
+        self.w_nm1 = fem.Function(self.W, name="state_before_previous")
+        # the step that led from w_nm1 to w_n (s), None while there is no rate to extrapolate
+        self._last_dt = None
+        self._work = None  # a scratch Function of W (predict)
 
         self.t = fem.Constant(msh, default_scalar_type(0.0))
         self.dt = fem.Constant(msh, default_scalar_type(1.0))
@@ -261,6 +266,7 @@ class BiphasicProblem:
         self._prescribed = self._prescribed_values(conditions)
         self._rebuild_dirichlet()
         self.set_time(float(self.t.value), float(self.dt.value))
+        self._last_dt = None  # new conditions: the last rate does not carry over
 
     def _rebuild_dirichlet(self) -> None:
         """The Dirichlet conditions of the conditions in force, into the list the solver holds."""
@@ -276,6 +282,7 @@ class BiphasicProblem:
         """
         for prescribed in self._prescribed:
             prescribed.rebase(self.w, float(self.t.value))
+        self._last_dt = None  # the loading changes here: the last rate does not carry over
 
     # -- time stepping interface ------------------------------------------------------------
     def set_time(self, t: float, dt: float) -> None:
@@ -298,6 +305,41 @@ class BiphasicProblem:
             prescribed.update(t)
         for contact in self.contacts:
             contact.set_time(t)
+
+    def predict(self) -> None:
+        """Newton's initial guess for the step set by set_time: the last two states extrapolated.
+
+        w = w_n + lambda (dt / dt_n) (w_n - w_nm1), dt_n the last accepted step: the state moves
+        on at the rate of the last step (Abaqus/Standard's default linear extrapolation). lambda
+        is 1 unless the extrapolation approaches J = n_s0: then the step limiter's
+        fraction-to-the-boundary rule shortens it, as it does Newton's steps. Without a previous
+        step in the same loading (after use_conditions or
+        measure_displacements_from_current_state) Newton starts from the current state.
+        """
+        if self._last_dt is None:
+            return
+        ratio = float(self.dt.value) / self._last_dt
+        step = self._work_vector()
+        step.x.array[:] = ratio * (self.w_nm1.x.array - self.w_n.x.array)  # w = w_n - lambda step
+        limiter = self.newton.step_limiter
+        length = 1.0 if limiter is None else limiter.step_length(self.w_n.x.petsc_vec, step.x.petsc_vec)
+        self.w.x.array[:] = self.w_n.x.array - length * step.x.array
+
+    def _work_vector(self) -> fem.Function:
+        if self._work is None:
+            self._work = fem.Function(self.W)
+        return self._work
+
+    def next_step_limit(self, dt: float) -> float:
+        """The largest next step the solid's internal variables admit after an accepted step dt.
+
+        Args:
+            dt: the step just accepted (s).
+
+        Returns:
+            The limit (s; inf for none), from SolidModel.next_step_limit.
+        """
+        return self.solid.next_step_limit(dt)
 
     def solve(self) -> NewtonResult:
         """Newton, repeated for contact-dependent drainage and augmented-Lagrangian contact.
@@ -337,7 +379,9 @@ class BiphasicProblem:
         The solid's internal variables and the contact multipliers advance with it.
         """
         self.solid.commit_step(self.deformation_gradient)
+        self.w_nm1.x.array[:] = self.w_n.x.array
         self.w_n.x.array[:] = self.w.x.array
+        self._last_dt = float(self.dt.value)
         for contact in self.contacts:
             contact.commit()
 
@@ -371,17 +415,20 @@ class BiphasicProblem:
     def state(self) -> dict[str, np.ndarray]:
         """This rank's arrays of everything a converged step leaves behind (for restart files).
 
-        The state and its previous value, the solid's internal variables, contact multipliers and
-        the drained sets of drainage that follows the contact.
+        The state and its previous two values and the last step (predict), the solid's internal
+        variables, contact multipliers and the drained sets of drainage that follows the contact.
 
         Returns:
             A dict of name to array, in this rank's local numbering.
         """
-        functions = [self.w, self.w_n, *self.solid.internal_state(),
-                     *(f for contact in self.contacts for f in contact.internal_state())]
-        arrays = {f"f{i}": f.x.array.copy() for i, f in enumerate(functions)}
+        arrays = {f"f{i}": f.x.array.copy() for i, f in enumerate(self._state_functions())}
         arrays.update({f"drained{i}": d.drained.copy() for i, d in enumerate(self.contact_drainage)})
+        arrays["last_dt"] = np.array([np.nan if self._last_dt is None else self._last_dt])
         return arrays
+
+    def _state_functions(self) -> list:
+        return [self.w, self.w_n, self.w_nm1, *self.solid.internal_state(),
+                *(f for contact in self.contacts for f in contact.internal_state())]
 
     def load_state(self, arrays: dict) -> None:
         """Put back what state() returned.
@@ -390,12 +437,12 @@ class BiphasicProblem:
             arrays: the dict of state(), from the same mesh, partition and model (sizes checked
                 by the caller with state_fits).
         """
-        functions = [self.w, self.w_n, *self.solid.internal_state(),
-                     *(f for contact in self.contacts for f in contact.internal_state())]
-        for i, f in enumerate(functions):
+        for i, f in enumerate(self._state_functions()):
             f.x.array[:] = arrays[f"f{i}"]
         for i, drainage in enumerate(self.contact_drainage):
             drainage.select(arrays[f"drained{i}"])
+        last_dt = float(arrays["last_dt"][0])
+        self._last_dt = None if np.isnan(last_dt) else last_dt
         self._rebuild_dirichlet()
 
     def state_fits(self, arrays) -> bool:

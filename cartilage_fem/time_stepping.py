@@ -1,8 +1,11 @@
 """Adaptive backward-Euler time stepping with cut-back and must-hit output times.
 
 The step grows after easy Newton solves, and after a failed solve (or an inadmissible converged
-state) the last converged state is restored and the step retried with a smaller dt. Output times
-are hit exactly.
+state) the last converged state is restored and the step retried with a smaller dt. The problem
+may bound the next step from the rate its internal variables changed at in the last one (e.g.
+damage: BiphasicProblem.next_step_limit), which avoids most rejected steps. Newton starts from the
+linear extrapolation of the last two states (BiphasicProblem.predict), as Abaqus/Standard does by
+default. Output times are hit exactly.
 """
 
 import logging
@@ -31,6 +34,8 @@ class TimeStepping:
         growth: ``dt *= growth`` after a step that took <= easy_iterations Newton iterations.
         easy_iterations: see growth.
         cutback: ``dt *= cutback`` after a failure.
+        extrapolate: start Newton from the linear extrapolation of the last two accepted states
+            (BiphasicProblem.predict) instead of the last one.
 
     Raises:
         InputError: steps not > 0, dt_min > dt_initial, growth < 1 or cutback outside (0, 1).
@@ -42,6 +47,7 @@ class TimeStepping:
     growth: float = 1.5  # dt *= growth after a step that took <= easy_iterations Newton iterations
     easy_iterations: int = 5
     cutback: float = 0.5  # dt *= cutback after a failure
+    extrapolate: bool = True  # Newton's initial guess: the last two states extrapolated
 
     def __post_init__(self):
         if not self.dt_initial > 0 or not self.dt_min > 0 or not self.max_step(0.0) > 0:
@@ -69,6 +75,7 @@ class StepInfo:
         is_output_time: t is an output time (or t_end), hit exactly.
         wall_time: s since run() started.
         residuals: ``||F||`` at each Newton iterate of the accepted solve.
+        rejected_newton_iterations: the Newton iterations of the failed attempts before it.
         next_dt: the step the stepper tries next (s; before limits and output times): for restarts.
     """
 
@@ -80,7 +87,30 @@ class StepInfo:
     is_output_time: bool
     wall_time: float
     residuals: np.ndarray
+    rejected_newton_iterations: int
     next_dt: float  # the step the stepper tries next (before limits and output times): for restarts
+
+
+# A predicted step limit is rounded down to dt_step x 2^(k/4): the step sequence then changes by
+# discrete factors only, and roundoff (another machine, another number of ranks) in the quantity
+# the limit is predicted from cannot shift the step times (only a value within roundoff of a grid
+# point can flip k).
+LIMIT_GRID = 2.0 ** 0.25
+
+
+def on_step_grid(limit: float, dt: float) -> float:
+    """The largest dt LIMIT_GRID^k (k an integer) that is <= limit (limit itself if inf).
+
+    Args:
+        limit: the predicted largest next step (s).
+        dt: the step just accepted (s).
+
+    Returns:
+        The rounded limit (s).
+    """
+    if not np.isfinite(limit):
+        return limit
+    return dt * LIMIT_GRID ** np.floor(np.log(limit / dt) / np.log(LIMIT_GRID))
 
 
 def _output_schedule(t_end: float, output_times: Sequence[float]) -> list[float]:
@@ -100,8 +130,8 @@ def run(
     """Advance a problem in time with adaptive backward-Euler steps.
 
     Args:
-        problem: a BiphasicProblem (or anything with set_time, solve, state_error, step_error,
-            restore and commit).
+        problem: a BiphasicProblem (or anything with set_time, predict, solve, state_error,
+            step_error, restore, commit and next_step_limit).
         t_end: end time (s).
         stepping: the step-size control.
         output_times: times (s) that are hit exactly; StepInfo.is_output_time marks them.
@@ -127,9 +157,12 @@ def run(
         # Land on the target exactly, and do not leave a sliver (< 1 % of dt) before it.
         hits = t + dt >= target - 0.01 * dt
         dt_step = target - t if hits else dt
-        cutbacks = 0
+        cutbacks = rejected_iterations = 0
+        compaction = None  # the last attempt of this step that failed at the compaction limit
         while True:
             problem.set_time(t + dt_step, dt_step)
+            if stepping.extrapolate:
+                problem.predict()
             with stage("Newton"):
                 result = problem.solve()
             # A failed iterate that left the admissible range explains the failure best.
@@ -146,12 +179,17 @@ def run(
             if failure is None:
                 break
             problem.restore()
+            rejected_iterations += result.iterations
+            if isinstance(failure, CompactionLimitError):
+                compaction = failure
             logger.info("  step to t = %.6g s failed: %s; retrying with dt = %.3g s",
                         t + dt_step, failure, dt_step * stepping.cutback)
             cutbacks += 1
             dt_step *= stepping.cutback
             hits = False
             if dt_step < stepping.dt_min:
+                # a step that met the compaction limit on the way down failed because of it
+                failure = compaction or failure
                 raise type(failure)(
                     f"no admissible converged step from t = {t:.6g} s even with dt = "
                     f"{dt_step / stepping.cutback:.3g} s (dt_min = {stepping.dt_min:g}): {failure}"
@@ -166,8 +204,9 @@ def run(
         dt = dt_step if cutbacks else dt
         if result.iterations <= stepping.easy_iterations and not cutbacks:
             dt = dt * stepping.growth
+        dt = min(dt, on_step_grid(problem.next_step_limit(dt_step), dt_step))
         info = StepInfo(step, t, dt_step, result.iterations, cutbacks, hits,
-                        _time.perf_counter() - start, result.residuals, dt)
+                        _time.perf_counter() - start, result.residuals, rejected_iterations, dt)
         history.append(info)
         if on_step:
             with stage("record (history, output, checkpoint)"):

@@ -5,6 +5,7 @@ skeleton, and a `PermeabilityModel` giving Darcy's k in the current configuratio
 of the mixture is sigma_eff - p I; the fluid pressure p is an unknown of the weak form, not of the law.
 """
 
+import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
 
@@ -74,6 +75,21 @@ class SolidModel(ABC):
             repeated with a smaller time step, else None.
         """
         return None
+
+    def next_step_limit(self, dt: float) -> float:
+        """After an accepted step dt, the largest next step (s) the internal variables admit.
+
+        A law whose internal variables may change by a bounded amount per step predicts the step
+        that keeps within the bound from the rate of the last one, instead of finding it by
+        rejected steps (time_stepping.run).
+
+        Args:
+            dt: the step just accepted (s).
+
+        Returns:
+            The limit (s); inf (the default) for none.
+        """
+        return math.inf
 
     def internal_state(self) -> tuple:
         """Functions holding internal variables (none for an elastic law).

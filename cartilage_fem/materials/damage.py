@@ -107,6 +107,11 @@ class DamageParameters:
         cutoff: the truncation radius of the averaging kernel, in units of l.
         max_increment: the largest damage increment allowed anywhere in one step; a step that
             exceeds it is repeated with a smaller time step.
+        target_increment: the share of max_increment the next step aims at: after a step that
+            damaged by dD, the next one is at most dt target_increment max_increment / dD
+            (next_step_limit), which avoids most rejected steps; the margin below 1 absorbs the
+            damage rate's change from one step to the next. None: no prediction (steps are
+            found by rejection only).
         snapback_time_step: s; at a time step below it the increment is capped at max_increment
             instead (snap-back, module docstring).
         damaged_threshold: the damage D above which a point counts as damaged in the reported
@@ -134,6 +139,7 @@ class DamageParameters:
     length: float | None = 0.025
     cutoff: float = 3.0
     max_increment: float = 0.05
+    target_increment: float | None = 0.7  # the share of max_increment the next step aims at
     snapback_time_step: float = 1.0e-4  # s
     damaged_threshold: float = 0.01
     max_degradation: float = 1.0  # the largest D the stress sees (module docstring)
@@ -159,6 +165,8 @@ class DamageParameters:
                 and self.snapback_time_step >= 0 and 0 < self.max_degradation <= 1):
             raise InputError("need cutoff > 0, 0 < max_increment <= 1, 0 <= damaged_threshold < 1, "
                              f"snapback_time_step >= 0, 0 < max_degradation <= 1: {self}")
+        if self.target_increment is not None and not 0 < self.target_increment <= 1:
+            raise InputError(f"target_increment must lie in (0, 1] (or be None), got {self.target_increment}")
 
 
 class Damage:
@@ -176,12 +184,14 @@ class Damage:
         matrix_strain: the local Eq. 12 strain of the last accepted state (an output: what drives
             D_m).
         F_sw: the free-swollen deformation gradient, with strain_reference "swollen" (else None).
+        last_increment: the largest damage increment of the last accepted step (-).
         points: the reference coordinates of the owned damage points (mm), (n, 3).
         averaging: the Eq. 10 operator (NonlocalAverage), None for local damage.
     """
 
     def __init__(self, parameters: DamageParameters = DamageParameters()):
         self.parameters = parameters
+        self.last_increment = 0.0  # the largest damage increment of the last accepted step
 
     def bind(self, msh, form_degree: int, num_fibres: int, primary_to_secondary: float, dt=None):
         """Create the damage state on the mesh (called by the material's bind).
@@ -212,6 +222,7 @@ class Damage:
         self.kappa = fem.Function(self.Q, name="kappa")
         self._work = fem.Function(self.Q)
         self._trial_D = self._trial_kappa = None  # set by trial_update, used by accept
+        self._trial_increment = 0.0
         self._scalar = quadrature_space(msh, quadrature_degree)
         # the local Eq. 12 strain of the last accepted state (an output: what drives D_m)
         self.matrix_strain = fem.Function(self._scalar, name="matrix_deviatoric_strain")
@@ -367,7 +378,9 @@ class Damage:
         D = np.maximum(self.D.x.array.reshape(-1, n), damage_from_history(kappa, self._onsets, self._failures))
         self._trial_kappa, self._trial_D = kappa.ravel(), D.ravel()
         owned = self.Q.dofmap.index_map.size_local * n
-        return global_max(self.Q.mesh.comm, self._trial_D[:owned] - self.D.x.array[:owned], empty=0.0)
+        self._trial_increment = global_max(self.Q.mesh.comm, self._trial_D[:owned] - self.D.x.array[:owned],
+                                           empty=0.0)
+        return self._trial_increment
 
     def step_error(self, strain_expression) -> DamageIncrementError | None:
         """The trial update of a converged step, and the error that rejects the step, or None.
@@ -390,7 +403,28 @@ class Damage:
         if dt > self.parameters.snapback_time_step:
             return DamageIncrementError(f"damage would grow by {increment:.3f} in one step (limit {bound})")
         self._trial_D = np.minimum(self._trial_D, self.D.x.array + bound)  # snap-back
+        self._trial_increment = bound
         return None
+
+    def next_step_limit(self, dt: float) -> float:
+        """After an accepted step dt: the step that would damage by target_increment max_increment.
+
+        Damage grows about in proportion to the step while the load rate is steady, so the step
+        that keeps within the bound is predicted from the last one: dt target max_increment / dD,
+        dD the largest increment of the last step. Not below snapback_time_step (there the
+        increment is capped instead of the step cut).
+
+        Args:
+            dt: the step just accepted (s).
+
+        Returns:
+            The limit (s); inf without prediction or after a step without damage growth.
+        """
+        target = self.parameters.target_increment
+        if target is None or not self.last_increment > 0:
+            return np.inf
+        limit = dt * target * self.parameters.max_increment / self.last_increment
+        return max(limit, self.parameters.snapback_time_step)
 
     def accept(self) -> None:
         """Make the last trial update the state (nothing if no step was checked, e.g. swelling)."""
@@ -399,6 +433,7 @@ class Damage:
         self.kappa.x.array[:] = self._trial_kappa
         self.D.x.array[:] = self._trial_D
         self.matrix_strain.x.array[:] = self._trial_matrix_strain
+        self.last_increment = self._trial_increment
         self._trial_D = self._trial_kappa = None
         if self._in_form is not self.D:  # quadrature dofmaps are cell-major: cell means by reshape
             n = self.num_fibres + 1

@@ -220,6 +220,18 @@ class FRPVESMaterial(OsmoticSolid):
             return error
         return self.damage.step_error(self._damage_strain_expression(F))
 
+    def next_step_limit(self, dt: float) -> float:
+        """The smaller of the matrix's and the damage model's limits (Damage.next_step_limit).
+
+        Args:
+            dt: the step just accepted (s).
+
+        Returns:
+            The limit (s; inf for none).
+        """
+        limit = self.matrix.next_step_limit(dt)
+        return limit if self.damage is None else min(limit, self.damage.next_step_limit(dt))
+
     def _damage_strain_expression(self, F):
         if self._damage_strains is None:  # compiled once
             directions = self.reference_directions() if self.num_fibres else []

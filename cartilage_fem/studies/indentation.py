@@ -51,6 +51,7 @@ REQUIRED_BOUNDARIES = ("bottom", "top", "lateral", "symmetry_x", "symmetry_y")
 # history.csv, one row per accepted step
 HISTORY_COLUMNS = [
     "t_s", "indentation_mm", "force_N", "contact_radius_mm", "penetration_mm", "newton_iterations",
+    "rejected_newton_iterations",
     "collagen_damaged_volume_fraction", "collagen_max_damage",
     "matrix_damaged_volume_fraction", "matrix_max_damage", "depth_of_max_collagen_damage_on_axis",
     "surface_z_on_axis_mm",
@@ -74,13 +75,17 @@ class IndentationStudy:
         min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
             more where damage needs smaller ones.
         factorisation_lag: Newton iterations per LU factorisation (solver.reused_factorisation_options).
+        quadrature_degree: of every integral and of the material's quadrature fields
+            (problem.Discretisation).
+        extrapolate: Newton starts each step from the last two states extrapolated
+            (time_stepping.TimeStepping.extrapolate).
         parameters: Table 1.
         damage: the damage parameters (Eqs. 10-14).
 
     Raises:
         InputError: a rate not > 0, an indentation depth outside (0, thickness), an indenter not
             smaller than the plug, min_steps < 1, penalty not > 0, augmentations < 0,
-            penetration_tolerance not > 0 or factorisation_lag < 1.
+            penetration_tolerance not > 0, factorisation_lag < 1 or quadrature_degree < 1.
     """
 
     rate: float = 5.0
@@ -95,6 +100,8 @@ class IndentationStudy:
     penetration_tolerance: float = 1.0e-3
     min_steps: int = 30
     factorisation_lag: int = 1
+    quadrature_degree: int = 4
+    extrapolate: bool = True
     parameters: FRPVESParameters = TABLE_1
     damage: DamageParameters = field(default_factory=DamageParameters)
 
@@ -112,6 +119,7 @@ class IndentationStudy:
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
         reused_factorisation_options(self.factorisation_lag)  # raises for a lag < 1
+        Discretisation(quadrature_degree=self.quadrature_degree)  # raises for a degree < 1
 
     @property
     def ramp_time(self) -> float:
@@ -205,7 +213,7 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     missing = [name for name in REQUIRED_BOUNDARIES if name not in domain.boundaries]
     if missing:
         raise InputError(f"the mesh lacks the boundary tags {missing} (needs {list(REQUIRED_BOUNDARIES)})")
-    discretisation = Discretisation()
+    discretisation = Discretisation(quadrature_degree=study.quadrature_degree)
     depth = depth_from_coordinate(domain.mesh, surface=study.thickness, bone=0.0)
     material = FRPVESMaterial(Composition.from_depth(depth, discretisation.quadrature_degree),
                               FibreNetwork.arcade(depth), study.parameters, Damage(study.damage))
@@ -275,7 +283,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 
     checkpoint = Checkpoint(checkpoint_dir, problem)  # restore or start
     done = {"t": 0.0, "dt": study.ramp_time / study.min_steps, "steps": 0, "newton_iterations": 0,
-            "wall_time_s": 0.0}
+            "rejected_newton_iterations": 0, "wall_time_s": 0.0}
     restored = resume and checkpoint.exists()
     if restored:
         done = checkpoint.load()
@@ -289,7 +297,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 
     recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored)
     stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.ramp_time / study.min_steps,
-                            dt_min=1e-6 * study.ramp_time)
+                            dt_min=1e-6 * study.ramp_time, extrapolate=study.extrapolate)
     try:
         steps = run(problem, study.ramp_time, stepping, output_times=study.output_times, on_step=recorder,
                     t_start=done["t"])  # step, record
@@ -303,17 +311,18 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 
     summary.update(complete=True, steps=done["steps"] + len(steps),  # summarise
                    total_newton_iterations=recorder.newton_iterations,
+                   rejected_newton_iterations=recorder.rejected_newton_iterations,
                    wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
                    resumed_from_t_s=done["t"] if restored else None,
-                   **{k: last[k] for k in HISTORY_COLUMNS if k != "newton_iterations"})
+                   **{k: last[k] for k in HISTORY_COLUMNS if not k.endswith("newton_iterations")})
     write_json(summary_file, summary, comm)
     return summary
 
 
 # Settings that do not change the free-swollen state (the indenter is not there yet)
 LOADING_SETTINGS = ("rate", "indentation_depth", "penalty", "augmentations", "penetration_tolerance", "min_steps",
-                    "factorisation_lag")
-DAMAGE_STEP_SETTINGS = ("max_increment", "snapback_time_step", "damaged_threshold")
+                    "factorisation_lag", "extrapolate")
+DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
 
 def swelling_key(study: IndentationStudy, problem) -> str:
@@ -437,7 +446,8 @@ class StepRecorder:
         self.history = ScalarHistory(out / "history.csv", HISTORY_COLUMNS, self.comm, keep_until=keep)
         if not append:
             self.xdmf.write(0.0)
-        self.newton_iterations = done["newton_iterations"]  # running total
+        self.newton_iterations = done["newton_iterations"]  # running totals, accepted and rejected
+        self.rejected_newton_iterations = done["rejected_newton_iterations"]
         self.last = None  # the StepInfo of the last accepted step
         self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.ramp_time, self.comm)
         points = self.damage.points
@@ -458,6 +468,7 @@ class StepRecorder:
             info: the StepInfo of the step.
         """
         self.newton_iterations += info.newton_iterations
+        self.rejected_newton_iterations += info.rejected_newton_iterations
         summary = self.damage.summary(region=under_indenter(self.study))
         indentation = self.indenter.indentation(info.t)
         penetration = self.contact.penetration()  # at the face's displacement nodes
@@ -467,6 +478,7 @@ class StepRecorder:
         self.history.append(t_s=info.t, indentation_mm=indentation, force_N=-4 * self.contact.force(),
                             contact_radius_mm=contact_radius,
                             penetration_mm=penetration, newton_iterations=info.newton_iterations,
+                            rejected_newton_iterations=info.rejected_newton_iterations,
                             depth_of_max_collagen_damage_on_axis=self._depth_of_max_collagen_damage_on_axis(),
                             surface_z_on_axis_mm=surface_z, **summary,
                             **{f"{key}_contact": value for key, value in in_contact.items()})
@@ -486,6 +498,7 @@ class StepRecorder:
         info = self.last
         self.checkpoint.save(info.t, info.next_dt, steps=self.done["steps"] + info.step,
                              newton_iterations=self.newton_iterations,
+                             rejected_newton_iterations=self.rejected_newton_iterations,
                              wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
 
     def close(self) -> dict:

@@ -306,6 +306,8 @@ def rate_row(run: RateRun) -> dict:
     row["surface_travel_on_axis_mm"] = run.touch_z - last["surface_z_on_axis_mm"] if last else None
     row["steps"] = len(run.rows)
     row["newton_iterations"] = int(run.column("newton_iterations").sum()) if run.rows else 0
+    rejected = run.column("rejected_newton_iterations")  # NaN in runs made before it was recorded
+    row["rejected_newton_iterations"] = int(rejected.sum()) if rejected.size and not np.isnan(rejected).any() else None
     row["wall_time_s"] = (run.summary or {}).get("wall_time_s")
     for key, by_rate in PAPER.items():
         row[f"paper_{key}"] = by_rate.get(run.rate, "")
@@ -351,8 +353,9 @@ def comparison_table(rate_dirs) -> list[dict]:
       (swollen, the indenter touching: summary's indenter_touch_z_mm) and the end (history's
       surface_z_on_axis_mm); less than the indenter's travel by the penalty contact's
       penetration.
-    - steps: accepted time steps (history rows); newton_iterations: their sum; wall_time_s: the
-      run's wall time from summary.json (blank while the run has not finished).
+    - steps: accepted time steps (history rows); newton_iterations: their sum;
+      rejected_newton_iterations: those of the rejected attempts (blank for runs that did not
+      record them); wall_time_s: the run's wall time from summary.json (blank while the run has not finished).
     - paper_*: the paper's value for the same quantity, blank where it gives none for the rate.
 
     Args:
@@ -394,6 +397,7 @@ TABLE_COLUMNS = (
     ("surface_travel_on_axis_mm", "surface travel on axis at end (mm)", "{:.3f}"),
     ("steps", "steps", "{}"),
     ("newton_iterations", "Newton iterations", "{}"),
+    ("rejected_newton_iterations", "Newton iterations of rejected steps", "{}"),
     ("wall_time_s", "wall time (s)", "{:.0f}"),
 )
 
