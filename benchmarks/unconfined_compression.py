@@ -15,7 +15,8 @@ as many tetrahedra, P2/P1 (Q2/Q1) Taylor-Hood, with curved (quadratic) geometry 
 Columns: element, cells (3-D cells of the quarter), DOFs (of the mixed space), steps, Newton
 iterations (total), setup (s: mesh, spaces, forms, solver; JIT compilation excluded: kernels are
 compiled, or loaded from the cache, by a warm-up problem per element first), run (s: the time
-stepping), ms/step, and the max over all step times of |F - F_ref| / max F_ref.
+stepping's wall time), CPU s (its process time: less sensitive to a shared machine), ms/step (wall),
+and the max over all step times of |F - F_ref| / max F_ref.
 
   python benchmarks/unconfined_compression.py                       # hex and tet, levels 1 2 3 4
   python benchmarks/unconfined_compression.py --cells hex --levels 2 --steps 290
@@ -101,9 +102,9 @@ def measure(comm, cell: str, level: str, order: int, times: np.ndarray, rim_rati
         forces.append(-4.0 * problem.boundary_force("top", 2))
 
     stepping = TimeStepping(dt_initial=10 * T_END)  # every step lands on the next output time
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     history = run(problem, T_END, stepping, output_times=times, on_step=record)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
     reference = armstrong_ramp_force(times, RADIUS, E, NU, K, STRAIN, RAMP_TIME)
     forces = np.array(forces)
     error = np.max(np.abs(forces - reference)) / np.max(reference)
@@ -113,7 +114,7 @@ def measure(comm, cell: str, level: str, order: int, times: np.ndarray, rim_rati
     row = {"element": f"{element}{' curved' if order == 2 else ''}", "level": level,
            "cells": cells, "dofs": dofs,
            "steps": len(history), "newton": sum(h.newton_iterations for h in history),
-           "setup": setup, "run": wall, "ms_step": 1e3 * wall / len(history), "error": error}
+           "setup": setup, "run": wall, "cpu": cpu, "ms_step": 1e3 * wall / len(history), "error": error}
     return row, np.column_stack([times, forces, reference])
 
 
@@ -129,14 +130,14 @@ def main():
     parser.add_argument("--steps", type=int, default=290)
     parser.add_argument("--ramp-steps", type=int, default=100)
     parser.add_argument("--order", type=int, choices=(1, 2), default=2, help="geometry degree")
-    parser.add_argument("--repeat", type=int, default=1, help="runs per level; the fastest is shown")
+    parser.add_argument("--repeat", type=int, default=1, help="runs per level; the one of least CPU time is shown")
     parser.add_argument("--history", type=Path, help="CSV of the last run's force history")
     args, _ = parser.parse_known_args()  # the rest: PETSc's (e.g. -log_view)
     comm = MPI.COMM_WORLD
     times = step_times(args.steps, args.ramp_steps)
     petsc_options = {"pc_factor_mat_solver_type": args.lu}
     header = (f"{'element':>14} {'level':>5} {'cells':>6} {'DOFs':>6} {'steps':>5} {'Newton':>6} {'setup s':>7} "
-              f"{'run s':>7} {'ms/step':>7} {'max err':>8}")
+              f"{'run s':>7} {'CPU s':>7} {'ms/step':>7} {'max err':>8}")
     rows = []
     for cell in args.cells:
         build(comm, CELL_TYPES[cell], "1", args.order)  # warm-up: JIT compilation or cache load
@@ -145,14 +146,14 @@ def main():
             for _ in range(args.repeat):
                 row, history = measure(comm, cell, level, args.order, times, args.rim_ratio,
                                        petsc_options)
-                best = row if best is None or row["run"] < best["run"] else best
+                best = row if best is None or row["cpu"] < best["cpu"] else best
             rows.append(best)
             if comm.rank == 0:
                 if len(rows) == 1:
                     print(header, flush=True)
                 r = best
                 print(f"{r['element']:>14} {r['level']:>5} {r['cells']:>6} {r['dofs']:>6} {r['steps']:>5} {r['newton']:>6} "
-                      f"{r['setup']:>7.2f} {r['run']:>7.2f} {r['ms_step']:>7.2f} {r['error']:>8.2e}",
+                      f"{r['setup']:>7.2f} {r['run']:>7.2f} {r['cpu']:>7.2f} {r['ms_step']:>7.2f} {r['error']:>8.2e}",
                       flush=True)
     if args.history and comm.rank == 0:
         np.savetxt(args.history, history, delimiter=",", fmt="%.17e", header="t,F,F_ref")
