@@ -10,7 +10,7 @@ from dataclasses import dataclass
 import numpy as np
 import ufl
 from dolfinx import fem
-from dolfinx.fem.petsc import NonlinearProblem, assemble_residual, assemble_vector, assign, set_bc
+from dolfinx.fem.petsc import NonlinearProblem, assemble_jacobian, assemble_matrix, assemble_vector, assign, set_bc
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -239,6 +239,12 @@ class NewtonSolver:
         self.snes = self._nonlinear.solver
         self.snes.setConvergenceHistory(reset=True)
         self.snes.setFunction(self._assemble_residual, self._nonlinear.b)
+        self.snes.setJacobian(self._assemble_jacobian, self._nonlinear.A)
+        # The lifting assembles the Jacobian at its iterate (see _assemble_residual); zeroing the
+        # Dirichlet rows and columns then must keep the sparsity the factorisation was analysed for.
+        self._nonlinear.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
+        self._lift = self._nonlinear.x.duplicate()
+        self._jacobian_at = None  # the iterate the matrix already holds the Jacobian of, or None
         self.step_limiter = step_limiter
         if step_limiter is not None:
             self.snes.setLineSearchPreCheck(step_limiter)
@@ -262,22 +268,54 @@ class NewtonSolver:
     def _assemble_residual(self, snes, x, b):
         """F(x), with F = x - g on Dirichlet rows.
 
-        dolfinx lifts the residual by A (g - x) on the constrained columns, so that a Newton step
-        from an iterate off the Dirichlet values moves the interior consistently (the first step
-        of a load increment: the boundary moves, the interior follows linearly). Once the iterate
-        carries the values (after a full Newton step) that term is zero, and skipping it saves a
-        Jacobian-sized assembly over the constrained cells at every further residual."""
+        Off the Dirichlet values (the first residual of a load increment: the boundary moves, the
+        interior must follow linearly) the residual is lifted by A (g - x) on the constrained
+        columns, so that the Newton step moves the interior consistently. That needs the Jacobian
+        A at x, which Newton asks for next at the same x: it is assembled once, into the solver's
+        matrix, applied to g - x for the lifting and then given the Dirichlet rows and columns
+        (the matrix of assemble_jacobian, entry for entry), and _assemble_jacobian does not
+        assemble it again. Once the iterate carries the values (after a full Newton step) the
+        lifting is zero and skipped."""
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         assign(x, self._w)
-        if not self._satisfies_dirichlet():
-            assemble_residual(snes, x, b, self._w, self._nonlinear.F, self._nonlinear.J, self._bcs)
-            return
+        lifted = not self._satisfies_dirichlet()
+        self._jacobian_at = None
+        if lifted:
+            A = self._nonlinear.A
+            A.zeroEntries()
+            assemble_matrix(A, self._nonlinear.J)  # without conditions: the columns to lift by
+            A.assemble()
+            with self._lift.localForm() as local:
+                local.set(0.0)
+            set_bc(self._lift, self._bcs, x0=x, alpha=1.0)  # g - x on the constrained dofs
         with b.localForm() as local:
             local.set(0.0)
         assemble_vector(b, self._nonlinear.F)
         b.ghostUpdate(addv=PETSc.InsertMode.ADD, mode=PETSc.ScatterMode.REVERSE)
+        if lifted:
+            A.multAdd(self._lift, b, b)  # b += A (g - x)
+            A.zeroRowsColumns(self._constrained_rows(), diag=1.0)
+            self._jacobian_at = x.copy()
         set_bc(b, self._bcs, x0=x, alpha=-1.0)
         b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
+
+    def _constrained_rows(self) -> np.ndarray:
+        """The global indices of this rank's owned Dirichlet dofs (rows of the solver's matrix)."""
+        index_map = self._w.function_space.dofmap.index_map
+        bs = self._w.function_space.dofmap.index_map_bs
+        owned = [dofs[:count] for dofs, count in (bc.dof_indices() for bc in self._bcs)]
+        local = np.unique(np.concatenate(owned)) if owned else np.zeros(0, dtype=np.int32)
+        return (index_map.local_range[0] * bs + local).astype(PETSc.IntType)
+
+    def _assemble_jacobian(self, snes, x, J, P):
+        """The Jacobian at x with the Dirichlet rows and columns, unless the lifting of the
+        residual at this same x has left it in J already (see _assemble_residual)."""
+        at, self._jacobian_at = self._jacobian_at, None
+        if at is not None and J.handle == self._nonlinear.A.handle:
+            same = bool(np.array_equal(at.array_r, x.array_r))
+            if self._w.function_space.mesh.comm.allreduce(same, op=MPI.LAND):
+                return
+        assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
 
     def _factored(self) -> bool:
         try:
