@@ -199,7 +199,8 @@ class BiphasicProblem:
             self.residual, self.w, self.dirichlet, prefix=prefix,
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
         )
-        self._force_forms = {}
+        self._force_forms = {}  # (facet tag, component) -> the reaction functional
+        self._force_by_argument = {}  # (boundary as given, component) -> the same forms
 
     # -- set-up helpers ---------------------------------------------------------------------
     def _constant_for(self, value, t0: float = 0.0):
@@ -427,6 +428,14 @@ class BiphasicProblem:
         Raises:
             InputError: an unknown boundary.
         """
+        form = self._force_by_argument.get((boundary, component))
+        if form is None:  # domain.tag is collective (an allgather): once per argument pair
+            form = self._force_by_argument[boundary, component] = self._force_form(boundary, component)
+        return assemble_global_scalar(form)
+
+    def _force_form(self, boundary: str | int, component: int) -> fem.Form:
+        """The compiled reaction functional of boundary_force (the residual tested with the face's
+        nodal indicator of the component)."""
         key = (self.domain.tag(boundary), component)
         if key not in self._force_forms:
             indicator = fem.Function(self.W)
@@ -435,7 +444,7 @@ class BiphasicProblem:
             indicator.x.array[dofs] = 1.0
             indicator.x.scatter_forward()
             self._force_forms[key] = fem.form(ufl.replace(self.residual, {self._test: indicator}))
-        return assemble_global_scalar(self._force_forms[key])
+        return self._force_forms[key]
 
     @property
     def displacement(self):
