@@ -35,10 +35,18 @@ DEFAULT_PETSC_OPTIONS = {
 }
 
 # The full model's kernels are long: compile them with -O3 and the host's vector instructions
-# (faster assembly; benchmarks/measured/README.md), cached per host. A process that finds a kernel
-# being compiled by another waits for it up to an hour (dolfinx's 10 s is shorter than the
-# indentation Jacobian's compilation).
-DEFAULT_JIT_OPTIONS = {"cffi_extra_compile_args": ["-O3", "-march=native"], "timeout": 3600}
+# (faster assembly; benchmarks/measured/README.md), cached per host, and let the compiler
+# reassociate sums (-fassociative-math with the flags it needs to act: no signed zeros, no traps,
+# no errno): the quadrature and basis-function sums then vectorise, 2.0x faster Q2/Q1 and 1.5x
+# faster P2/P1 Jacobians, entries equal to 6e-16 (benchmarks/measured/unconfined_compression). Not
+# -ffast-math: its finite-math assumption would let the compiler drop NaN and inf, which the
+# admissibility checks rely on. A process that finds a kernel being compiled by another waits for
+# it up to an hour (dolfinx's 10 s is shorter than the indentation Jacobian's compilation).
+DEFAULT_JIT_OPTIONS = {
+    "cffi_extra_compile_args": ["-O3", "-march=native", "-fassociative-math", "-fno-signed-zeros",
+                                "-fno-trapping-math", "-fno-math-errno"],
+    "timeout": 3600,
+}
 
 
 def reused_factorisation_options(lag: int) -> dict:
