@@ -105,7 +105,8 @@ class BiphasicProblem:
         petsc_options: PETSc options over solver.DEFAULT_PETSC_OPTIONS (names without the
             prefix); command-line options with the prefix win over both.
         prefix: the PETSc options prefix of this problem.
-        jit_options: the kernels' compilation options (default solver.DEFAULT_JIT_OPTIONS).
+        jit_options: the kernels' compilation options (default solver.DEFAULT_JIT_OPTIONS, the
+            Jacobian's with solver.JACOBIAN_EXTRA_COMPILE_ARGS).
 
     Attributes:
         w: the mixed state (u, p) of the current iterate (u in mm, p in MPa).

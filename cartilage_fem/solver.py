@@ -35,18 +35,20 @@ DEFAULT_PETSC_OPTIONS = {
 }
 
 # The full model's kernels are long: compile them with -O3 and the host's vector instructions
-# (faster assembly; benchmarks/measured/README.md), cached per host, and let the compiler
-# reassociate sums (-fassociative-math with the flags it needs to act: no signed zeros, no traps,
-# no errno): the quadrature and basis-function sums then vectorise, 2.0x faster Q2/Q1 and 1.5x
-# faster P2/P1 Jacobians, entries equal to 6e-16 (benchmarks/measured/unconfined_compression). Not
-# -ffast-math: its finite-math assumption would let the compiler drop NaN and inf, which the
-# admissibility checks rely on. A process that finds a kernel being compiled by another waits for
-# it up to an hour (dolfinx's 10 s is shorter than the indentation Jacobian's compilation).
-DEFAULT_JIT_OPTIONS = {
-    "cffi_extra_compile_args": ["-O3", "-march=native", "-fassociative-math", "-fno-signed-zeros",
-                                "-fno-trapping-math", "-fno-math-errno"],
-    "timeout": 3600,
-}
+# (faster assembly; benchmarks/measured/README.md), cached per host. A process that finds a kernel
+# being compiled by another waits for it up to an hour (dolfinx's 10 s is shorter than the
+# indentation Jacobian's compilation).
+DEFAULT_JIT_OPTIONS = {"cffi_extra_compile_args": ["-O3", "-march=native"], "timeout": 3600}
+
+# The Jacobian's kernel is also allowed to reassociate sums (-fassociative-math with the flags it
+# needs to act): its quadrature and basis-function sums then vectorise, 2.0x faster for Q2/Q1 and
+# 1.5x for P2/P1 (benchmarks/measured/unconfined_compression), entries equal to 6e-16. The
+# Jacobian only sets Newton's direction, so its roundoff does not move the converged state; the
+# residual keeps the plain summation, because at its roundoff floor a noisier residual made the
+# backtracking line search fail (test_finite_strain with snes_atol 1e-14). Not -ffast-math: its
+# finite-math assumption would let the compiler drop NaN and inf, which the checks rely on.
+JACOBIAN_EXTRA_COMPILE_ARGS = ["-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math",
+                               "-fno-math-errno"]
 
 
 def reused_factorisation_options(lag: int) -> dict:
@@ -218,7 +220,8 @@ class NewtonSolver:
         bcs: the Dirichlet conditions, a list the caller may change in place between solves.
         prefix: the PETSc options prefix.
         petsc_options: options over DEFAULT_PETSC_OPTIONS (names without the prefix).
-        jit_options: the kernels' compilation options (default DEFAULT_JIT_OPTIONS).
+        jit_options: the kernels' compilation options (default DEFAULT_JIT_OPTIONS, and for the
+            Jacobian JACOBIAN_EXTRA_COMPILE_ARGS besides).
         step_limiter: a FractionToBoundary, the SNES line-search pre-check, or None.
     """
 
@@ -226,13 +229,22 @@ class NewtonSolver:
                  step_limiter: FractionToBoundary | None = None):
         self.prefix = prefix
         options = merged_options(prefix, petsc_options)
+        if jit_options is None:  # the defaults, the Jacobian's with reassociation
+            jit_options = DEFAULT_JIT_OPTIONS
+            jacobian_jit_options = {**jit_options, "cffi_extra_compile_args": [
+                *jit_options["cffi_extra_compile_args"], *JACOBIAN_EXTRA_COMPILE_ARGS]}
+        else:
+            jacobian_jit_options = jit_options
+        jacobian = fem.form(ufl.derivative(residual, w, ufl.TrialFunction(w.function_space)),
+                            jit_options=jacobian_jit_options)
         self._nonlinear = NonlinearProblem(
             residual,
             w,
             bcs=bcs,
+            J=jacobian,  # compiled: NonlinearProblem takes it as it is
             petsc_options_prefix=prefix,
             petsc_options=options,
-            jit_options=DEFAULT_JIT_OPTIONS if jit_options is None else jit_options,
+            jit_options=jit_options,
         )
         # NonlinearProblem leaves these in PETSc's global database (its clean-up does not remove
         # them in this version); remove them so that the next problem with this prefix takes its
