@@ -9,7 +9,7 @@ hexahedra with curved geometry on a structured O-grid.
 Measured max errors of the platen force over all steps, relative to the peak (reached at the end
 of the ramp, where the errors are largest): level 1 (3 hexahedra, 185 DOFs) 8.45e-3, level 2 (12,
 587 DOFs) 2.41e-3, level 3 1.20e-3, level 4 7.7e-4; level 3 with twice the steps 1.05e-3 (the
-time-discretisation share is ~1e-4).
+time-discretisation share is ~1e-4). Runs in ~7 s with the kernels cached, ~17 s compiling them.
 """
 
 import sys
