@@ -264,7 +264,8 @@ class NewtonSolver:
         # Dirichlet rows and columns then must keep the sparsity the factorisation was analysed for.
         self._nonlinear.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
         self._lift = self._nonlinear.x.duplicate()
-        self._jacobian_at = None  # the iterate the matrix already holds the Jacobian of, or None
+        self._jacobian_x = self._nonlinear.x.duplicate()  # the iterate of the lifting's Jacobian
+        self._jacobian_ready = False  # the matrix holds the Jacobian at _jacobian_x
         self.step_limiter = step_limiter
         if step_limiter is not None:
             self.snes.setLineSearchPreCheck(step_limiter)
@@ -299,7 +300,7 @@ class NewtonSolver:
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         assign(x, self._w)
         lifted = not self._satisfies_dirichlet()
-        self._jacobian_at = None
+        self._jacobian_ready = False
         if lifted:
             A = self._nonlinear.A
             A.zeroEntries()
@@ -315,7 +316,8 @@ class NewtonSolver:
         if lifted:
             A.multAdd(self._lift, b, b)  # b += A (g - x)
             A.zeroRowsColumns(self._constrained_rows(), diag=1.0)
-            self._jacobian_at = x.copy()
+            x.copy(self._jacobian_x)
+            self._jacobian_ready = True
         set_bc(b, self._bcs, x0=x, alpha=-1.0)
         b.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
 
@@ -330,9 +332,9 @@ class NewtonSolver:
     def _assemble_jacobian(self, snes, x, J, P):
         """The Jacobian at x with the Dirichlet rows and columns, unless the lifting of the
         residual at this same x has left it in J already (see _assemble_residual)."""
-        at, self._jacobian_at = self._jacobian_at, None
-        if at is not None and J.handle == self._nonlinear.A.handle:
-            same = bool(np.array_equal(at.array_r, x.array_r))
+        ready, self._jacobian_ready = self._jacobian_ready, False
+        if ready and J.handle == self._nonlinear.A.handle:
+            same = bool(np.array_equal(self._jacobian_x.array_r, x.array_r))
             if self._w.function_space.mesh.comm.allreduce(same, op=MPI.LAND):
                 return
         assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
