@@ -105,7 +105,8 @@ class BiphasicProblem:
         petsc_options: PETSc options over solver.DEFAULT_PETSC_OPTIONS (names without the
             prefix); command-line options with the prefix win over both.
         prefix: the PETSc options prefix of this problem.
-        jit_options: the kernels' compilation options (default solver.DEFAULT_JIT_OPTIONS).
+        jit_options: the kernels' compilation options (default solver.DEFAULT_JIT_OPTIONS, the
+            Jacobian's with solver.JACOBIAN_EXTRA_COMPILE_ARGS).
 
     Attributes:
         w: the mixed state (u, p) of the current iterate (u in mm, p in MPa).
@@ -204,7 +205,8 @@ class BiphasicProblem:
             self.residual, self.w, self.dirichlet, prefix=prefix,
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
         )
-        self._force_forms = {}
+        self._force_forms = {}  # (facet tag, component) -> the reaction functional
+        self._force_by_argument = {}  # (boundary as given, component) -> the same forms
 
     # -- set-up helpers ---------------------------------------------------------------------
     def _constant_for(self, value, t0: float = 0.0):
@@ -474,6 +476,14 @@ class BiphasicProblem:
         Raises:
             InputError: an unknown boundary.
         """
+        form = self._force_by_argument.get((boundary, component))
+        if form is None:  # domain.tag is collective (an allgather): once per argument pair
+            form = self._force_by_argument[boundary, component] = self._force_form(boundary, component)
+        return assemble_global_scalar(form)
+
+    def _force_form(self, boundary: str | int, component: int) -> fem.Form:
+        """The compiled reaction functional of boundary_force (the residual tested with the face's
+        nodal indicator of the component)."""
         key = (self.domain.tag(boundary), component)
         if key not in self._force_forms:
             indicator = fem.Function(self.W)
@@ -482,7 +492,7 @@ class BiphasicProblem:
             indicator.x.array[dofs] = 1.0
             indicator.x.scatter_forward()
             self._force_forms[key] = fem.form(ufl.replace(self.residual, {self._test: indicator}))
-        return assemble_global_scalar(self._force_forms[key])
+        return self._force_forms[key]
 
     @property
     def displacement(self):
