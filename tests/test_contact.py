@@ -30,7 +30,9 @@ def test_flat_sphere_contact_matches_the_confined_equilibrium(comm):
         confined_column(comm, width=WIDTH, cells_z=3, cells_xy=1, cell_type="hexahedron"),
         NeoHookeanMatrix(G, N_S0), ConstantPermeability(1.0), confinement() + [contact, bc.Drained("top")],
         petsc_options={"snes_atol": 1e-13})
-    history = run(problem, 60.0, TimeStepping(dt_initial=1.0, dt_max=5.0))
+    # Newton from the last state (not extrapolated, which overshoots where the ramp ends): the
+    # iteration count then measures the tangent alone
+    history = run(problem, 60.0, TimeStepping(dt_initial=1.0, dt_max=5.0, extrapolate=False))
     assert max(step.newton_iterations for step in history) <= 4  # measured 3: the tangent is consistent
 
     def balance(shortening):
