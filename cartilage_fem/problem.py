@@ -198,6 +198,7 @@ class BiphasicProblem:
         self.newton = NewtonSolver(
             self.residual, self.w, self.dirichlet, prefix=prefix,
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
+            split_space=self.W,
         )
         self._force_forms = {}
 

@@ -5,6 +5,7 @@ prefix, e.g. `-cartilage_snes_rtol 1e-8 -cartilage_pc_factor_mat_solver_type sup
 command-line options win over both.
 """
 
+import logging
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,6 +16,8 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from cartilage_fem.errors import InputError
+
+logger = logging.getLogger(__name__)
 
 DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
@@ -65,6 +68,161 @@ def reused_factorisation_options(lag: int) -> dict:
         return {}
     return {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10,
             "snes_lag_preconditioner": lag}
+
+
+LINEAR_SOLVERS = ("lu", "fieldsplit")
+SCHUR_FACTORISATIONS = ("diag", "lower", "upper", "full")
+
+
+def block_preconditioner_options(*, rtol: float = 1.0e-8, schur_fact_type: str = "upper",
+                                 max_it: int = 500) -> dict:
+    """PETSc options of an iterative solve with a Schur-complement block preconditioner.
+
+    FGMRES on the whole u-p Jacobian, preconditioned by PCFIELDSPLIT's Schur factorisation of
+    [[A, B^T], [B, C]] with the splits "u" and "p" (NewtonSolver sets their index sets, and the
+    displacement's rigid-body modes as GAMG's near-null space, when the PC is a fieldsplit):
+    the solid block A by one V-cycle of smoothed-aggregation GAMG (Chebyshev/Jacobi smoothing),
+    the Schur complement S = C - B A^-1 B^T by one V-cycle of GAMG on its "selfp"
+    approximation C - B diag(A)^-1 B^T (SOR smoothing: S is negative definite, which
+    Chebyshev's eigenvalue estimate does not take). Inner solves are single cycles, so the
+    preconditioner is a fixed linear operator per Newton iteration; FGMRES keeps the residual
+    test on the true residual. rtol 1e-8 relative to the Newton residual keeps the Newton
+    iterations those of an exact solve down to snes_rtol 1e-10 (a linear contraction of
+    1e-8 per iteration is below the quadratic one until the last iteration).
+
+    Args:
+        rtol: the outer KSP's relative tolerance.
+        schur_fact_type: PCFIELDSPLIT's Schur factorisation ("diag", "lower", "upper", "full").
+        max_it: the outer KSP's iteration limit (SNES reports a linear-solve failure beyond).
+
+    Returns:
+        The options to add to petsc_options (names without the prefix).
+
+    Raises:
+        InputError: an unknown Schur factorisation, or rtol outside (0, 1).
+    """
+    if schur_fact_type not in SCHUR_FACTORISATIONS:
+        raise InputError(f"schur_fact_type must be one of {SCHUR_FACTORISATIONS}, got {schur_fact_type!r}")
+    if not 0.0 < rtol < 1.0:
+        raise InputError(f"the linear solver's relative tolerance must lie in (0, 1), got {rtol}")
+    return {
+        "ksp_type": "fgmres", "ksp_gmres_restart": 200, "ksp_rtol": rtol, "ksp_atol": 1.0e-50,
+        "ksp_max_it": max_it,
+        "pc_type": "fieldsplit", "pc_fieldsplit_type": "schur",
+        "pc_fieldsplit_schur_fact_type": schur_fact_type,
+        "pc_fieldsplit_schur_precondition": "selfp",
+        "fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "gamg",
+        "fieldsplit_u_pc_gamg_type": "agg", "fieldsplit_u_pc_gamg_threshold": 0.01,
+        "fieldsplit_u_pc_gamg_coarse_eq_limit": 1000,
+        "fieldsplit_u_mg_levels_ksp_type": "chebyshev", "fieldsplit_u_mg_levels_pc_type": "jacobi",
+        "fieldsplit_u_mg_levels_ksp_max_it": 2,
+        "fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": "gamg",
+        "fieldsplit_p_pc_gamg_type": "agg",
+        "fieldsplit_p_mg_levels_ksp_type": "richardson", "fieldsplit_p_mg_levels_pc_type": "sor",
+        "fieldsplit_p_mg_levels_ksp_max_it": 2,
+    }
+
+
+def linear_solver_options(name: str) -> dict:
+    """The petsc_options of a named linear solver.
+
+    Args:
+        name: "lu" (MUMPS, the default: no options) or "fieldsplit" (block_preconditioner_options).
+
+    Returns:
+        The options to add to petsc_options.
+
+    Raises:
+        InputError: an unknown name.
+    """
+    if name not in LINEAR_SOLVERS:
+        raise InputError(f"linear_solver must be one of {LINEAR_SOLVERS}, got {name!r}")
+    return {} if name == "lu" else block_preconditioner_options()
+
+
+def _orthonormal_columns(columns: np.ndarray, comm) -> np.ndarray:
+    """Modified Gram–Schmidt on the rows this rank owns of distributed column vectors."""
+    q = columns.copy()
+    for j in range(q.shape[1]):
+        for i in range(j):
+            q[:, j] -= comm.allreduce(float(q[:, i] @ q[:, j])) * q[:, i]
+        q[:, j] /= np.sqrt(comm.allreduce(float(q[:, j] @ q[:, j])))
+    return q
+
+
+class MixedSplits:
+    """The PCFIELDSPLIT index sets of a displacement-pressure space and the rigid-body modes.
+
+    The index sets hold the global PETSc indices of the owned dofs of W.sub(0) ("u") and
+    W.sub(1) ("p"), the displacement ones node by node (x, y, z), with block size 3. The six
+    rigid-body modes of the displacement (three translations, three rotations about the
+    centroid of the owned nodes, orthonormalised) are composed on the "u" index set as
+    "nearnullspace": PCFIELDSPLIT gives them to the block it extracts, where GAMG uses them
+    for its aggregates' prolongation.
+
+    Args:
+        W: the mixed space [vector u, scalar p] (e.g. BiphasicProblem.W).
+        names: the splits' names (their option prefixes fieldsplit_<name>_).
+    """
+
+    def __init__(self, W: fem.FunctionSpace, names: tuple[str, str] = ("u", "p")):
+        self.names = names
+        comm = W.mesh.comm
+        w_map, w_bs = W.dofmap.index_map, W.dofmap.index_map_bs
+        w_owned = w_map.size_local * w_bs
+        self.index_sets = []
+        for i, name in enumerate(names):
+            sub, dofs = W.sub(i).collapse()
+            owned = sub.dofmap.index_map.size_local * sub.dofmap.index_map_bs
+            dofs = dofs[0] if isinstance(dofs, list) and len(dofs) == 1 else dofs  # dolfinx 0.11: [map]
+            local = np.asarray(dofs, dtype=np.int64)[:owned]
+            if np.any(local >= w_owned):
+                raise RuntimeError(f"an owned dof of the {name} split is not owned in the mixed space")
+            nodes, components = np.divmod(local, w_bs)
+            global_dofs = (w_map.local_to_global(np.ascontiguousarray(nodes, dtype=np.int32)) * w_bs + components).astype(PETSc.IntType)
+            index_set = PETSc.IS().createGeneral(global_dofs, comm=comm)
+            index_set.setBlockSize(sub.dofmap.index_map_bs)
+            self.index_sets.append(index_set)
+            if i == 0:
+                self.displacement_space = sub
+        total = comm.allreduce(sum(s.getLocalSize() for s in self.index_sets))
+        if total != w_map.size_global * w_bs:
+            raise RuntimeError(f"the splits hold {total} dofs, the mixed space {w_map.size_global * w_bs}")
+        self.near_null_space = self._rigid_body_modes(self.displacement_space)
+        self.index_sets[0].compose("nearnullspace", self.near_null_space)
+
+    @staticmethod
+    def _rigid_body_modes(V) -> PETSc.NullSpace:
+        comm = V.mesh.comm
+        bs = V.dofmap.index_map_bs
+        if bs != 3:
+            raise InputError(f"rigid-body modes need a 3-component displacement, got block size {bs}")
+        n = V.dofmap.index_map.size_local
+        x = V.tabulate_dof_coordinates()[:n]
+        count = comm.allreduce(n)
+        centre = np.array([comm.allreduce(float(x[:, k].sum())) for k in range(3)]) / count
+        x = x - centre
+        modes = np.zeros((n, 3, 6))
+        for k in range(3):
+            modes[:, k, k] = 1.0  # translations
+        modes[:, 0, 3], modes[:, 1, 3] = -x[:, 1], x[:, 0]  # rotation about z
+        modes[:, 1, 4], modes[:, 2, 4] = -x[:, 2], x[:, 1]  # about x
+        modes[:, 2, 5], modes[:, 0, 5] = -x[:, 0], x[:, 2]  # about y
+        columns = _orthonormal_columns(modes.reshape(3 * n, 6), comm)
+        vectors = []
+        for j in range(6):
+            v = PETSc.Vec().createMPI((3 * n, PETSc.DETERMINE), bsize=3, comm=comm)
+            v.setArray(columns[:, j].copy())
+            vectors.append(v)
+        return PETSc.NullSpace().create(vectors=vectors, comm=comm)
+
+    def attach(self, pc: PETSc.PC) -> None:
+        """Give a PCFIELDSPLIT its splits (before its first set-up).
+
+        Args:
+            pc: the preconditioner, of type fieldsplit.
+        """
+        pc.setFieldSplitIS(*zip(self.names, self.index_sets))
 
 
 _SNES_REASONS = {value: name for name, value in vars(PETSc.SNES.ConvergedReason).items()
@@ -212,10 +370,15 @@ class NewtonSolver:
         petsc_options: options over DEFAULT_PETSC_OPTIONS (names without the prefix).
         jit_options: the kernels' compilation options (default DEFAULT_JIT_OPTIONS).
         step_limiter: a FractionToBoundary, the SNES line-search pre-check, or None.
+        split_space: the mixed u-p space whose splits (MixedSplits) a PCFIELDSPLIT gets, if the
+            options make the preconditioner one (block_preconditioner_options); else unused.
+
+    Attributes:
+        splits: the MixedSplits given to the fieldsplit preconditioner, or None.
     """
 
     def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None,
-                 step_limiter: FractionToBoundary | None = None):
+                 step_limiter: FractionToBoundary | None = None, split_space=None):
         self.prefix = prefix
         options = merged_options(prefix, petsc_options)
         self._nonlinear = NonlinearProblem(
@@ -236,7 +399,17 @@ class NewtonSolver:
         # ...), only at the first factorisation: those go back into the database for the first
         # solve (see solve()).
         self._factor_options = {k: v for k, v in options.items() if k.startswith("mat_")}
+        # PCFIELDSPLIT creates its blocks' solvers, and they read their options, at its first
+        # set-up too: those go back into the database at every solve.
+        self._split_options = {k: v for k, v in options.items() if k.startswith("fieldsplit_")}
         self.snes = self._nonlinear.solver
+        self.splits = None
+        pc = self.snes.getKSP().getPC()
+        if split_space is not None and pc.getType() == PETSc.PC.Type.FIELDSPLIT:
+            self.splits = MixedSplits(split_space)
+            self.splits.attach(pc)
+            logger.debug("fieldsplit preconditioner: %d u and %d p dofs",
+                         *(s.getSize() for s in self.splits.index_sets))
         self.snes.setConvergenceHistory(reset=True)
         self.snes.setFunction(self._assemble_residual, self._nonlinear.b)
         self.step_limiter = step_limiter
@@ -294,12 +467,13 @@ class NewtonSolver:
         if self.step_limiter is not None:
             self.step_limiter.last_step = 1.0
         db = PETSc.Options()
-        for key, value in self._factor_options.items():
+        deferred = {**self._factor_options, **self._split_options}
+        for key, value in deferred.items():
             db[f"{self.prefix}{key}"] = value
         try:
             self._nonlinear.solve()
         finally:
-            for key in self._factor_options:
+            for key in deferred:
                 db.delValue(f"{self.prefix}{key}")
         if self._factor_options and self._factored():  # read by now: not needed again
             self._factor_options = {}
