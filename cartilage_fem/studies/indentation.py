@@ -35,7 +35,7 @@ from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem, Discretisation
 from cartilage_fem.progress import RunProgress
-from cartilage_fem.solver import reused_factorisation_options
+from cartilage_fem.solver import linear_solver_options, reused_factorisation_options
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -74,13 +74,17 @@ class IndentationStudy:
         min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
             more where damage needs smaller ones.
         factorisation_lag: Newton iterations per LU factorisation (solver.reused_factorisation_options).
+        linear_solver: "lu" (MUMPS, the default) or "fieldsplit" (FGMRES with the Schur-complement
+            GAMG preconditioner of solver.block_preconditioner_options; factorisation_lag must
+            then be 1).
         parameters: Table 1.
         damage: the damage parameters (Eqs. 10-14).
 
     Raises:
         InputError: a rate not > 0, an indentation depth outside (0, thickness), an indenter not
             smaller than the plug, min_steps < 1, penalty not > 0, augmentations < 0,
-            penetration_tolerance not > 0 or factorisation_lag < 1.
+            penetration_tolerance not > 0, factorisation_lag < 1, an unknown linear_solver, or
+            a factorisation lag with the fieldsplit solver.
     """
 
     rate: float = 5.0
@@ -95,6 +99,7 @@ class IndentationStudy:
     penetration_tolerance: float = 1.0e-3
     min_steps: int = 30
     factorisation_lag: int = 1
+    linear_solver: str = "lu"
     parameters: FRPVESParameters = TABLE_1
     damage: DamageParameters = field(default_factory=DamageParameters)
 
@@ -112,6 +117,9 @@ class IndentationStudy:
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
         reused_factorisation_options(self.factorisation_lag)  # raises for a lag < 1
+        linear_solver_options(self.linear_solver)  # raises for an unknown solver
+        if self.linear_solver != "lu" and self.factorisation_lag != 1:
+            raise InputError("factorisation_lag reuses an LU factorisation: it needs linear_solver 'lu'")
 
     @property
     def ramp_time(self) -> float:
@@ -219,7 +227,8 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     # consistent penalty tangent is indefinite sideways and backtracking crawls (steps failed
     # after 25 iterations at any dt on the 5k plug; full steps pass in 4-5). Steps towards
     # J = n_s0 are still shortened by the problem's step limiter, and a failed step is cut back.
-    options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag)}
+    options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag),
+               **linear_solver_options(study.linear_solver)}
     problem = BiphasicProblem(domain, material, material.permeability(), loading,
                               discretisation=discretisation, petsc_options=options)
     problem.contacts[0].engage(False)  # the indenter arrives after swelling (run_study)
@@ -312,7 +321,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 
 # Settings that do not change the free-swollen state (the indenter is not there yet)
 LOADING_SETTINGS = ("rate", "indentation_depth", "penalty", "augmentations", "penetration_tolerance", "min_steps",
-                    "factorisation_lag")
+                    "factorisation_lag", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "snapback_time_step", "damaged_threshold")
 
 
