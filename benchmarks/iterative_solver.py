@@ -7,8 +7,10 @@ Two kinds of Newton solve, each case (level x solver) in a process of its own (i
 * indent: --steps indentation steps of dt = ramp time / min_steps (5 mm/min) from the
   free-swollen state (swollen once per level with MUMPS and kept in --cache).
 
-Per Newton iteration: wall time, of which Jacobian assembly, PC set-up and the linear solve
-(KSPSolve, with the set-up), and KSP iterations. Times on one rank are the process's.
+Per Newton iteration: wall time, of which Jacobian assembly and the linear solve (PCSetUp +
+KSPSolve: MUMPS' factorisation and solve, or fieldsplit's set-up and FGMRES iterations, with
+GAMG's set-up of the blocks, also shown alone), and KSP iterations. Times on one rank are the
+process's.
 
     .venv/bin/python benchmarks/iterative_solver.py --levels coarse 5k 10k l1 --mode swell
     .venv/bin/python benchmarks/iterative_solver.py --levels coarse 5k --mode indent --steps 3
@@ -16,6 +18,7 @@ Per Newton iteration: wall time, of which Jacobian assembly, PC set-up and the l
 
 import argparse
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -29,7 +32,10 @@ from petsc4py import PETSc
 
 from cartilage_fem.studies.indentation import IndentationStudy, build, swell
 
-EVENTS = {"jacobian": "SNESJacobianEval", "pc_setup": "PCSetUp", "ksp_solve": "KSPSolve"}
+# PCSetUp: the outer set-up (MUMPS: the factorisation; fieldsplit: the blocks and selfp);
+# KSPSolve: the iterations, with GAMG's set-up of the blocks (PCSetUp_GAMG+) inside
+EVENTS = {"jacobian": "SNESJacobianEval", "pc_setup": "PCSetUp", "ksp_solve": "KSPSolve",
+          "gamg_setup": "PCSetUp_GAMG+"}
 
 
 def _event_times() -> dict:
@@ -95,22 +101,23 @@ def run_case(level: str, solver: str, mode: str, steps: int, cache: Path) -> dic
         "ksp_iterations": log.ksp_iterations, "wall_per_newton_s": wall / max(newton, 1),
         **{f"{k}_per_newton_s": v for k, v in per_newton.items()},
         "peak_rss_gb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e6,
-        "u_norm": float(problem.w.x.petsc_vec.norm()),
+        "u_norm": float(problem.w.x.petsc_vec.norm()), "ranks": comm.size,
     }
 
 
 def table(rows: list[dict]) -> str:
-    lines = ["| level | DOFs | solver | mode | Newton its (per solve) | converged | KSP its per Newton "
-             "(min/mean/max) | s per Newton (wall) | Jacobian s | PC set-up s | KSP solve s (incl. set-up) "
+    lines = ["| level | DOFs | solver | options | mode | Newton its (per solve) | converged | KSP its per Newton "
+             "(min/mean/max) | s per Newton (wall) | Jacobian s | linear solve s | of which GAMG set-up s "
              "| peak RSS GB |",
-             "| --- | ---: | --- | --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: |"]
+             "| --- | ---: | --- | --- | --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: |"]
     for r in rows:
         ksp = r["ksp_iterations"]
         its = f"{min(ksp)}/{np.mean(ksp):.1f}/{max(ksp)}" if ksp else "-"
-        lines.append(f"| {r['level']} | {r['dofs']} | {r['solver']} | {r['mode']} | "
+        linear = r["pc_setup_per_newton_s"] + r["ksp_solve_per_newton_s"]
+        lines.append(f"| {r['level']} | {r['dofs']} | {r['solver']} | {r.get('options', '')} | {r['mode']} | "
                      f"{' '.join(map(str, r['newton_iterations']))} | {r['converged']} | {its} | "
-                     f"{r['wall_per_newton_s']:.2f} | {r['jacobian_per_newton_s']:.2f} | "
-                     f"{r['pc_setup_per_newton_s']:.2f} | {r['ksp_solve_per_newton_s']:.2f} | {r['peak_rss_gb']:.2f} |")
+                     f"{r['wall_per_newton_s']:.2f} | {r['jacobian_per_newton_s']:.2f} | {linear:.2f} | "
+                     f"{r.get('gamg_setup_per_newton_s', 0.0):.2f} | {r['peak_rss_gb']:.2f} |")
     return "\n".join(lines)
 
 
@@ -122,6 +129,9 @@ def main(argv=None):
     parser.add_argument("--steps", type=int, default=3, help="indentation steps (--mode indent)")
     parser.add_argument("--cache", type=Path, default=Path("results/swollen_cache"),
                         help="the free-swollen states (--mode indent)")
+    parser.add_argument("--options", default="",
+                        help="PETSc options of every case (PETSC_OPTIONS), e.g. "
+                             "--options='-cartilage_ksp_rtol 1e-6'; they win over the solver's")
     parser.add_argument("--json", type=Path, help="append every case's record here (one JSON a line)")
     parser.add_argument("--case", nargs=2, metavar=("LEVEL", "SOLVER"), help=argparse.SUPPRESS)
     args = parser.parse_args(argv)
@@ -133,12 +143,13 @@ def main(argv=None):
         for solver in args.solvers:
             command = [sys.executable, __file__, "--case", level, solver, "--mode", args.mode,
                        "--steps", str(args.steps), "--cache", str(args.cache)]
-            done = subprocess.run(command, capture_output=True, text=True)
+            env = {**os.environ, "PETSC_OPTIONS": f"{os.environ.get('PETSC_OPTIONS', '')} {args.options}"}
+            done = subprocess.run(command, capture_output=True, text=True, env=env)
             lines = [line for line in done.stdout.splitlines() if line.startswith("RESULT ")]
             if not lines:
                 print(f"{level} {solver}: failed (exit {done.returncode})\n{done.stderr[-2000:]}", file=sys.stderr)
                 continue
-            rows.append(json.loads(lines[-1][7:]))
+            rows.append({**json.loads(lines[-1][7:]), "options": args.options})
             print(json.dumps(rows[-1]), flush=True)
             if args.json:
                 with args.json.open("a") as f:

@@ -72,40 +72,45 @@ def reused_factorisation_options(lag: int) -> dict:
 
 LINEAR_SOLVERS = ("lu", "fieldsplit")
 SCHUR_FACTORISATIONS = ("diag", "lower", "upper", "full")
+PRESSURE_PRECONDITIONERS = ("gamg", "ilu", "jacobi")
 
 
 def block_preconditioner_options(*, rtol: float = 1.0e-8, schur_fact_type: str = "upper",
-                                 max_it: int = 500) -> dict:
+                                 pressure_pc: str = "gamg", max_it: int = 500) -> dict:
     """PETSc options of an iterative solve with a Schur-complement block preconditioner.
 
     FGMRES on the whole u-p Jacobian, preconditioned by PCFIELDSPLIT's Schur factorisation of
     [[A, B^T], [B, C]] with the splits "u" and "p" (NewtonSolver sets their index sets, and the
     displacement's rigid-body modes as GAMG's near-null space, when the PC is a fieldsplit):
-    the solid block A by one V-cycle of smoothed-aggregation GAMG (Chebyshev/Jacobi smoothing),
-    the Schur complement S = C - B A^-1 B^T by one V-cycle of GAMG on its "selfp"
-    approximation C - B diag(A)^-1 B^T (SOR smoothing: S is negative definite, which
-    Chebyshev's eigenvalue estimate does not take). Inner solves are single cycles, so the
-    preconditioner is a fixed linear operator per Newton iteration; FGMRES keeps the residual
-    test on the true residual. rtol 1e-8 relative to the Newton residual keeps the Newton
-    iterations those of an exact solve down to snes_rtol 1e-10 (a linear contraction of
-    1e-8 per iteration is below the quadratic one until the last iteration).
+    the solid block A by one V-cycle of smoothed-aggregation GAMG with two SOR sweeps per level
+    (on the 5k plug 15 FGMRES iterations against 25 with Chebyshev/Jacobi, and cheaper), the
+    Schur complement S = C - B A^-1 B^T by one V-cycle of GAMG (SOR smoothing: S is negative
+    definite, which Chebyshev's eigenvalue estimate does not take) or ILU(0) on its "selfp"
+    approximation C - B diag(A)^-1 B^T. Inner solves are single sweeps, so the preconditioner is
+    a fixed linear operator per Newton iteration; FGMRES tests the true residual. The "upper"
+    factorisation needs one A-cycle per iteration; "full" (two) took as many iterations,
+    "diag" twice as many (benchmarks/measured/iterative_solver). rtol 1e-8 relative to the
+    Newton residual keeps the Newton iterations those of an exact solve down to snes_rtol 1e-10.
 
     Args:
         rtol: the outer KSP's relative tolerance.
         schur_fact_type: PCFIELDSPLIT's Schur factorisation ("diag", "lower", "upper", "full").
+        pressure_pc: the Schur complement's preconditioner on selfp: "gamg", "ilu" or "jacobi".
         max_it: the outer KSP's iteration limit (SNES reports a linear-solve failure beyond).
 
     Returns:
         The options to add to petsc_options (names without the prefix).
 
     Raises:
-        InputError: an unknown Schur factorisation, or rtol outside (0, 1).
+        InputError: an unknown Schur factorisation or pressure preconditioner, or rtol outside (0, 1).
     """
     if schur_fact_type not in SCHUR_FACTORISATIONS:
         raise InputError(f"schur_fact_type must be one of {SCHUR_FACTORISATIONS}, got {schur_fact_type!r}")
+    if pressure_pc not in PRESSURE_PRECONDITIONERS:
+        raise InputError(f"pressure_pc must be one of {PRESSURE_PRECONDITIONERS}, got {pressure_pc!r}")
     if not 0.0 < rtol < 1.0:
         raise InputError(f"the linear solver's relative tolerance must lie in (0, 1), got {rtol}")
-    return {
+    options = {
         "ksp_type": "fgmres", "ksp_gmres_restart": 200, "ksp_rtol": rtol, "ksp_atol": 1.0e-50,
         "ksp_max_it": max_it,
         "pc_type": "fieldsplit", "pc_fieldsplit_type": "schur",
@@ -114,13 +119,14 @@ def block_preconditioner_options(*, rtol: float = 1.0e-8, schur_fact_type: str =
         "fieldsplit_u_ksp_type": "preonly", "fieldsplit_u_pc_type": "gamg",
         "fieldsplit_u_pc_gamg_type": "agg", "fieldsplit_u_pc_gamg_threshold": 0.01,
         "fieldsplit_u_pc_gamg_coarse_eq_limit": 1000,
-        "fieldsplit_u_mg_levels_ksp_type": "chebyshev", "fieldsplit_u_mg_levels_pc_type": "jacobi",
+        "fieldsplit_u_mg_levels_ksp_type": "richardson", "fieldsplit_u_mg_levels_pc_type": "sor",
         "fieldsplit_u_mg_levels_ksp_max_it": 2,
-        "fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": "gamg",
-        "fieldsplit_p_pc_gamg_type": "agg",
-        "fieldsplit_p_mg_levels_ksp_type": "richardson", "fieldsplit_p_mg_levels_pc_type": "sor",
-        "fieldsplit_p_mg_levels_ksp_max_it": 2,
+        "fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": pressure_pc,
     }
+    if pressure_pc == "gamg":
+        options.update({"fieldsplit_p_pc_gamg_type": "agg", "fieldsplit_p_mg_levels_ksp_type": "richardson",
+                        "fieldsplit_p_mg_levels_pc_type": "sor", "fieldsplit_p_mg_levels_ksp_max_it": 2})
+    return options
 
 
 def linear_solver_options(name: str) -> dict:
