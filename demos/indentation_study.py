@@ -73,6 +73,9 @@ def parse_arguments(argv=None):
     parser.add_argument("--factorisation-lag", type=int, default=STUDY.factorisation_lag,
                         help="Newton iterations per LU factorisation; in between GMRES preconditioned by "
                              "the last one (for meshes where the LU dominates, e.g. the 10k plug)")
+    parser.add_argument("--linear-solver", default=STUDY.linear_solver, choices=["lu", "fieldsplit"],
+                        help="the Newton systems' solver: MUMPS, or FGMRES with a Schur-complement GAMG "
+                             "preconditioner (scales to the layered plugs; see benchmarks/measured/iterative_solver)")
     parser.add_argument("--param", action="append", default=[], metavar="NAME=VALUE",
                         help="override a Table 1 parameter")
     parser.add_argument("--out", type=Path, default=Path("results/indentation"))
@@ -95,7 +98,8 @@ def studies_from(args) -> list[IndentationStudy]:
     base = dataclasses.replace(
         STUDY, indentation_depth=args.depth, level=args.level, cell_type=args.cell_type, min_steps=args.min_steps,
         penalty=args.penalty, augmentations=args.augmentations, penetration_tolerance=args.penetration_tolerance,
-        factorisation_lag=args.factorisation_lag, parameters=parameters, damage=damage)
+        factorisation_lag=args.factorisation_lag, linear_solver=args.linear_solver, parameters=parameters,
+        damage=damage)
     return [dataclasses.replace(base, rate=rate) for rate in args.rates]
 
 
