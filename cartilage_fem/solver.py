@@ -72,11 +72,11 @@ def reused_factorisation_options(lag: int) -> dict:
 
 LINEAR_SOLVERS = ("lu", "fieldsplit")
 SCHUR_FACTORISATIONS = ("diag", "lower", "upper", "full")
-PRESSURE_PRECONDITIONERS = ("gamg", "ilu", "jacobi")
+PRESSURE_PRECONDITIONERS = ("ilu", "gamg", "jacobi")
 
 
 def block_preconditioner_options(*, rtol: float = 1.0e-8, schur_fact_type: str = "upper",
-                                 pressure_pc: str = "gamg", max_it: int = 500) -> dict:
+                                 pressure_pc: str = "ilu", max_it: int = 500) -> dict:
     """PETSc options of an iterative solve with a Schur-complement block preconditioner.
 
     FGMRES on the whole u-p Jacobian, preconditioned by PCFIELDSPLIT's Schur factorisation of
@@ -84,9 +84,11 @@ def block_preconditioner_options(*, rtol: float = 1.0e-8, schur_fact_type: str =
     displacement's rigid-body modes as GAMG's near-null space, when the PC is a fieldsplit):
     the solid block A by one V-cycle of smoothed-aggregation GAMG with two SOR sweeps per level
     (on the 5k plug 15 FGMRES iterations against 25 with Chebyshev/Jacobi, and cheaper), the
-    Schur complement S = C - B A^-1 B^T by one V-cycle of GAMG (SOR smoothing: S is negative
-    definite, which Chebyshev's eigenvalue estimate does not take) or ILU(0) on its "selfp"
-    approximation C - B diag(A)^-1 B^T. Inner solves are single sweeps, so the preconditioner is
+    Schur complement S = C - B A^-1 B^T by ILU(0) (block Jacobi over the ranks) or one V-cycle
+    of GAMG (SOR smoothing: S is negative definite, which Chebyshev's eigenvalue estimate does
+    not take) on its "selfp" approximation C - B diag(A)^-1 B^T. Up to the l1 plug (194k DOFs)
+    ILU took as many FGMRES iterations as GAMG (30 against 29) at less cost (27 against 35 s per
+    Newton iteration), hence the default. Inner solves are single sweeps, so the preconditioner is
     a fixed linear operator per Newton iteration; FGMRES tests the true residual. The "upper"
     factorisation needs one A-cycle per iteration; "full" (two) took as many iterations,
     "diag" twice as many (benchmarks/measured/iterative_solver). rtol 1e-8 relative to the
@@ -95,7 +97,8 @@ def block_preconditioner_options(*, rtol: float = 1.0e-8, schur_fact_type: str =
     Args:
         rtol: the outer KSP's relative tolerance.
         schur_fact_type: PCFIELDSPLIT's Schur factorisation ("diag", "lower", "upper", "full").
-        pressure_pc: the Schur complement's preconditioner on selfp: "gamg", "ilu" or "jacobi".
+        pressure_pc: the Schur complement's preconditioner on selfp: "ilu" (ILU(0) per rank),
+            "gamg" or "jacobi".
         max_it: the outer KSP's iteration limit (SNES reports a linear-solve failure beyond).
 
     Returns:
@@ -121,7 +124,9 @@ def block_preconditioner_options(*, rtol: float = 1.0e-8, schur_fact_type: str =
         "fieldsplit_u_pc_gamg_coarse_eq_limit": 1000,
         "fieldsplit_u_mg_levels_ksp_type": "richardson", "fieldsplit_u_mg_levels_pc_type": "sor",
         "fieldsplit_u_mg_levels_ksp_max_it": 2,
-        "fieldsplit_p_ksp_type": "preonly", "fieldsplit_p_pc_type": pressure_pc,
+        "fieldsplit_p_ksp_type": "preonly",
+        # PETSc's ILU is sequential: per rank under block Jacobi (the same on one rank)
+        "fieldsplit_p_pc_type": "bjacobi" if pressure_pc == "ilu" else pressure_pc,
     }
     if pressure_pc == "gamg":
         options.update({"fieldsplit_p_pc_gamg_type": "agg", "fieldsplit_p_mg_levels_ksp_type": "richardson",
