@@ -190,7 +190,8 @@ class MixedSplits:
             if np.any(local >= w_owned):
                 raise RuntimeError(f"an owned dof of the {name} split is not owned in the mixed space")
             nodes, components = np.divmod(local, w_bs)
-            global_dofs = (w_map.local_to_global(np.ascontiguousarray(nodes, dtype=np.int32)) * w_bs + components).astype(PETSc.IntType)
+            nodes = w_map.local_to_global(np.ascontiguousarray(nodes, dtype=np.int32))
+            global_dofs = (nodes * w_bs + components).astype(PETSc.IntType)
             index_set = PETSc.IS().createGeneral(global_dofs, comm=comm)
             index_set.setBlockSize(sub.dofmap.index_map_bs)
             self.index_sets.append(index_set)
