@@ -204,6 +204,7 @@ class BiphasicProblem:
         self.newton = NewtonSolver(
             self.residual, self.w, self.dirichlet, prefix=prefix,
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
+            split_space=self.W,
         )
         self._force_forms = {}  # (facet tag, component) -> the reaction functional
         self._force_by_argument = {}  # (boundary as given, component) -> the same forms
