@@ -76,7 +76,8 @@ class StepInfo:
         wall_time: s since run() started.
         residuals: ``||F||`` at each Newton iterate of the accepted solve.
         rejected_newton_iterations: the Newton iterations of the failed attempts before it.
-        next_dt: the step the stepper tries next (s; before limits and output times): for restarts.
+        next_dt: the step the stepper tries next (s; with the problem's next_step_limit, before
+            dt_max and output times): for restarts.
     """
 
     step: int
@@ -88,7 +89,7 @@ class StepInfo:
     wall_time: float
     residuals: np.ndarray
     rejected_newton_iterations: int
-    next_dt: float  # the step the stepper tries next (before limits and output times): for restarts
+    next_dt: float  # the step the stepper tries next (before dt_max and output times): for restarts
 
 
 # A predicted step limit is rounded down to dt_step x 2^(k/4): the step sequence then changes by
