@@ -58,7 +58,8 @@ def stretched_bar(comm, target_increment):
                   bc.Drained("y1"), bc.Drained("top")]
     problem = BiphasicProblem(domain, material, material.permeability(), conditions)
     increments = []
-    steps = run(problem, 1.0, TimeStepping(dt_initial=1 / 24), on_step=lambda info: increments.append(damage.last_increment))
+    steps = run(problem, 1.0, TimeStepping(dt_initial=1 / 24),
+                on_step=lambda info: increments.append(damage.last_increment))
     return damage, steps, np.array(increments)
 
 

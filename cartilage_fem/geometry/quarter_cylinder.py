@@ -41,10 +41,27 @@ def add_quarter_cylinder(name: str, radius: float, height: float) -> None:
     (volume,), _ = occ.intersect([(3, cylinder)], [(3, box)])
     occ.synchronize()
     gmsh.model.addPhysicalGroup(3, [volume[1]], CELL_TAG, name="cartilage")
+    faces = _faces_by_position([volume], radius, height)
+    for face, tags in faces.items():
+        if len(tags) != 1:
+            raise RuntimeError(f"quarter cylinder: expected one {face} face, found {tags}")
+        gmsh.model.addPhysicalGroup(2, tags, QUARTER_CYLINDER_FACES[face], name=face)
+
+
+def _faces_by_position(volumes, radius: float, height: float) -> dict:
+    """The boundary surfaces of gmsh volumes sorted into QUARTER_CYLINDER_FACES by their centres.
+
+    Args:
+        volumes: (3, tag) pairs of the OCC model (synchronised).
+        radius, height: the cylinder's (mm).
+
+    Returns:
+        Face name -> the surface tags.
+    """
     faces = {face: [] for face in QUARTER_CYLINDER_FACES}
     tol = 1e-8 * max(radius, height)
-    for dim, tag in gmsh.model.getBoundary([volume], oriented=False):
-        x, y, z = occ.getCenterOfMass(dim, tag)
+    for dim, tag in gmsh.model.getBoundary(volumes, oriented=False):
+        x, y, z = gmsh.model.occ.getCenterOfMass(dim, tag)
         if abs(z) < tol:
             faces["bottom"].append(tag)
         elif abs(z - height) < tol:
@@ -55,10 +72,7 @@ def add_quarter_cylinder(name: str, radius: float, height: float) -> None:
             faces["symmetry_y"].append(tag)
         else:
             faces["lateral"].append(tag)
-    for face, tags in faces.items():
-        if len(tags) != 1:
-            raise RuntimeError(f"quarter cylinder: expected one {face} face, found {tags}")
-        gmsh.model.addPhysicalGroup(2, tags, QUARTER_CYLINDER_FACES[face], name=face)
+    return faces
 
 
 def on_rank0(comm: MPI.Comm, work, what: str) -> None:
@@ -206,20 +220,7 @@ def add_structured_quarter_cylinder(name: str, radius: float, height: float, cel
     occ.synchronize()
     volumes = [tag for dim, tag in extruded if dim == 3]
     gmsh.model.addPhysicalGroup(3, volumes, CELL_TAG, name="cartilage")
-    faces = {face: [] for face in QUARTER_CYLINDER_FACES}
-    tol = 1e-8 * max(radius, height)
-    for dim, tag in gmsh.model.getBoundary([(3, v) for v in volumes], oriented=False):
-        x, y, z = occ.getCenterOfMass(dim, tag)
-        if abs(z) < tol:
-            faces["bottom"].append(tag)
-        elif abs(z - height) < tol:
-            faces["top"].append(tag)
-        elif abs(x) < tol:
-            faces["symmetry_x"].append(tag)
-        elif abs(y) < tol:
-            faces["symmetry_y"].append(tag)
-        else:
-            faces["lateral"].append(tag)
+    faces = _faces_by_position([(3, v) for v in volumes], radius, height)
     for face, tags in faces.items():
         gmsh.model.addPhysicalGroup(2, tags, QUARTER_CYLINDER_FACES[face], name=face)
     gmsh.model.mesh.generate(3)
