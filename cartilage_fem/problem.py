@@ -155,7 +155,7 @@ class BiphasicProblem:
         self.w_nm1 = fem.Function(self.W, name="state_before_previous")
         # the step that led from w_nm1 to w_n (s), None while there is no rate to extrapolate
         self._last_dt = None
-        self._work = None  # a scratch Function of W (predict)
+        self._prediction_step = fem.Function(self.W)  # scratch of predict
 
         self.t = fem.Constant(msh, default_scalar_type(0.0))
         self.dt = fem.Constant(msh, default_scalar_type(1.0))
@@ -206,8 +206,7 @@ class BiphasicProblem:
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
             split_space=self.W,
         )
-        self._force_forms = {}  # (facet tag, component) -> the reaction functional
-        self._force_by_argument = {}  # (boundary as given, component) -> the same forms
+        self._force_forms = {}  # (boundary as given, component) -> the reaction functional
 
     # -- set-up helpers ---------------------------------------------------------------------
     def _constant_for(self, value, t0: float = 0.0):
@@ -322,16 +321,11 @@ class BiphasicProblem:
         if self._last_dt is None:
             return
         ratio = float(self.dt.value) / self._last_dt
-        step = self._work_vector()
+        step = self._prediction_step
         step.x.array[:] = ratio * (self.w_nm1.x.array - self.w_n.x.array)  # w = w_n - lambda step
         limiter = self.newton.step_limiter
         length = 1.0 if limiter is None else limiter.step_length(self.w_n.x.petsc_vec, step.x.petsc_vec)
         self.w.x.array[:] = self.w_n.x.array - length * step.x.array
-
-    def _work_vector(self) -> fem.Function:
-        if self._work is None:
-            self._work = fem.Function(self.W)
-        return self._work
 
     def next_step_limit(self, dt: float) -> float:
         """The largest next step the solid's internal variables admit after an accepted step dt.
@@ -477,23 +471,15 @@ class BiphasicProblem:
         Raises:
             InputError: an unknown boundary.
         """
-        form = self._force_by_argument.get((boundary, component))
-        if form is None:  # domain.tag is collective (an allgather): once per argument pair
-            form = self._force_by_argument[boundary, component] = self._force_form(boundary, component)
-        return assemble_global_scalar(form)
-
-    def _force_form(self, boundary: str | int, component: int) -> fem.Form:
-        """The compiled reaction functional of boundary_force (the residual tested with the face's
-        nodal indicator of the component)."""
-        key = (self.domain.tag(boundary), component)
-        if key not in self._force_forms:
+        key = (boundary, component)
+        if key not in self._force_forms:  # domain.tag is collective (an allgather): once per key
             indicator = fem.Function(self.W)
             sub = self.W.sub(0).sub(component)
-            dofs = fem.locate_dofs_topological(sub, 2, self.domain.facets(key[0]))
+            dofs = fem.locate_dofs_topological(sub, 2, self.domain.facets(self.domain.tag(boundary)))
             indicator.x.array[dofs] = 1.0
             indicator.x.scatter_forward()
             self._force_forms[key] = fem.form(ufl.replace(self.residual, {self._test: indicator}))
-        return self._force_forms[key]
+        return assemble_global_scalar(self._force_forms[key])
 
     @property
     def displacement(self):

@@ -12,10 +12,10 @@ import numpy as np
 import ufl
 from dolfinx import fem
 from dolfinx.fem.petsc import NonlinearProblem, assemble_jacobian, assemble_matrix, assemble_vector, assign, set_bc
-from mpi4py import MPI
 from petsc4py import PETSc
 
 from cartilage_fem.errors import InputError
+from cartilage_fem.parallel import all_ranks, global_sum
 
 logger = logging.getLogger(__name__)
 
@@ -166,8 +166,8 @@ def _orthonormal_columns(columns: np.ndarray, comm) -> np.ndarray:
     q = columns.copy()
     for j in range(q.shape[1]):
         for i in range(j):
-            q[:, j] -= comm.allreduce(float(q[:, i] @ q[:, j])) * q[:, i]
-        q[:, j] /= np.sqrt(comm.allreduce(float(q[:, j] @ q[:, j])))
+            q[:, j] -= global_sum(comm, q[:, i] * q[:, j]) * q[:, i]
+        q[:, j] /= np.sqrt(global_sum(comm, q[:, j] ** 2))
     return q
 
 
@@ -221,8 +221,7 @@ class MixedSplits:
             raise InputError(f"rigid-body modes need a 3-component displacement, got block size {bs}")
         n = V.dofmap.index_map.size_local
         x = V.tabulate_dof_coordinates()[:n]
-        count = comm.allreduce(n)
-        centre = np.array([comm.allreduce(float(x[:, k].sum())) for k in range(3)]) / count
+        centre = np.array([global_sum(comm, x[:, k]) for k in range(3)]) / comm.allreduce(n)
         x = x - centre
         modes = np.zeros((n, 3, 6))
         for k in range(3):
@@ -330,7 +329,7 @@ class FractionToBoundary:
         return self._margin.eval(self._mesh, self._cells)
 
     def _admissible(self, values: np.ndarray, floor: np.ndarray) -> bool:
-        return self._comm.allreduce(bool(np.all(values >= floor)), op=MPI.LAND)  # False for NaN
+        return all_ranks(self._comm, np.all(values >= floor))  # False for NaN
 
     def step_length(self, x, y) -> float:
         """The largest lambda = 2^-k (k <= max_halvings) that keeps the rule (collective).
@@ -469,7 +468,7 @@ class NewtonSolver:
             bc.set(values)
         scale = max(1.0, float(np.abs(values).max(initial=0.0)))
         local = float(np.abs(values - current).max(initial=0.0)) <= 1e-13 * scale
-        return self._w.function_space.mesh.comm.allreduce(local, op=MPI.LAND)
+        return all_ranks(self._w.function_space.mesh.comm, local)
 
     def _assemble_residual(self, snes, x, b):
         """F(x), with F = x - g on Dirichlet rows.
@@ -519,8 +518,7 @@ class NewtonSolver:
         residual at this same x has left it in J already (see _assemble_residual)."""
         ready, self._jacobian_ready = self._jacobian_ready, False
         if ready and J.handle == self._nonlinear.A.handle:
-            same = bool(np.array_equal(self._jacobian_x.array_r, x.array_r))
-            if self._w.function_space.mesh.comm.allreduce(same, op=MPI.LAND):
+            if all_ranks(self._w.function_space.mesh.comm, np.array_equal(self._jacobian_x.array_r, x.array_r)):
                 return
         assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
 
@@ -552,6 +550,6 @@ class NewtonSolver:
         reason = self.snes.getConvergedReason()
         residuals = np.array(self.snes.getConvergenceHistory()[0], dtype=float)
         finite = np.all(np.isfinite(self._w.x.array))
-        converged = reason > 0 and self._w.function_space.mesh.comm.allreduce(finite, op=MPI.LAND)
+        converged = reason > 0 and all_ranks(self._w.function_space.mesh.comm, finite)
         limited = self.step_limiter is not None and self.step_limiter.last_step < 1.0
         return NewtonResult(bool(converged), self.snes.getIterationNumber(), reason, residuals, limited)
