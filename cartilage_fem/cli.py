@@ -71,7 +71,7 @@ def parser() -> argparse.ArgumentParser:
     mesh_parser = commands.add_parser("mesh", help="write a quarter-plug mesh to a .msh file")
     mesh_parser.add_argument("--level", default="coarse", help="graded tetrahedra: coarse, 5k, 10k, 20k")
     mesh_parser.add_argument("--cell-type", default="tetrahedron", choices=["tetrahedron", "hexahedron"])
-    mesh_parser.add_argument("--layered", choices=["l1", "l2", "l3"], help="layered hexahedra instead")
+    mesh_parser.add_argument("--layered", choices=["l1", "l2", "l3", "r1", "r2", "r3"], help="layered hexahedra instead")
     mesh_parser.add_argument("--out", type=Path, required=True, help="the .msh file")
     mesh_parser.set_defaults(action=mesh)
     return main_parser

@@ -86,10 +86,19 @@ MAX_CELLS = 2_000_000  # refuse parameters that would make a mesh far beyond thi
 # number of layers (8, 10, 12). Cells under the indenter about double from level to level; the
 # graded parts gain a cell or two. With the default plug: 7200 / 12150 / 21945 hexahedra and
 # 194k / 324k / 578k Q2-Q1 Taylor-Hood DOFs (layered_plug_counts).
+#
+# Levels "r1", "r2", "r3" all meet the requirement (layers <= l in the top 0.3 mm) at a cost one
+# rate can afford on 2 cores: in-plane 6 l down to 4 l (0.15 / 0.125 / 0.1 mm) under layers of
+# l down to l / 1.5 (0.025 / 0.0208 / 0.0167 mm), both 1.2 apart, and coarsening by up to 1.5
+# outside the fine region: 2898 / 4224 / 7500 hexahedra, 80k / 115k / 202k DOFs. They keep the
+# depth direction resolved and test the in-plane and depth resolution together.
 LEVELS = {
     "l1": {"layer_height": 0.0375, "in_plane_size": 0.079},
     "l2": {"layer_height": 0.03, "in_plane_size": 0.063},
     "l3": {"layer_height": 0.025, "in_plane_size": 0.05},  # layers of l = 0.025 mm
+    "r1": {"layer_height": 0.025, "in_plane_size": 0.15, "growth": 1.5},
+    "r2": {"layer_height": 0.025 / 1.2, "in_plane_size": 0.125, "growth": 1.5},
+    "r3": {"layer_height": 0.025 / 1.5, "in_plane_size": 0.1, "growth": 1.5},
 }
 
 
@@ -469,7 +478,7 @@ def layered_plug(comm: MPI.Comm, level: str | None = "l1", **parameters) -> Doma
 
     Args:
         comm: the communicator to distribute the mesh over.
-        level: a key of LEVELS ("l1", "l2", "l3"), or None for the default sizes.
+        level: a key of LEVELS ("l1" ... "l3", "r1" ... "r3"), or None for the default sizes.
         **parameters: radius, thickness, fine_radius, fine_depth, layer_height, in_plane_size
             (mm) and growth, overriding the level's (layered_plug_parameters).
 
