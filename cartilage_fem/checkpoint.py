@@ -2,10 +2,11 @@
 
 Each rank saves its local arrays (the mixed state and its previous value, the material's
 internal variables: fibre dashpot state, damage history and damage; contact multipliers; the
-drained set of a moving drainage boundary) to `rank<r>.npz`; rank 0 then writes `meta.json`
-(time, next step size, counters). `meta.json` is removed before and written after the rank files
-(each under a temporary name, then renamed), so a run killed while saving never leaves a
-half-written checkpoint that looks complete (it then resumes from the start).
+drained set of a moving drainage boundary) to `rank<r>.<g>.npz`, where g counts the saves; rank 0
+then writes `meta.json` (time, next step size, counters, and g). Every file is written under a
+temporary name and renamed, and the rank files of save g - 1 are removed only after meta.json
+names g. So at every moment meta.json names a complete set of rank files: a run killed at any
+point, even with SIGKILL while saving, resumes from the last complete checkpoint.
 
 Resuming needs the same mesh on the same number of ranks (the arrays are in each rank's local
 numbering); the number of ranks and the array sizes are checked. Quantities rebuilt
@@ -69,9 +70,15 @@ class Checkpoint:
     def _arrays(self) -> dict:
         return {**self.problem.state(), **{f"extra_{name}": f.x.array for name, f in self.extra.items()}}
 
-    @property
-    def _rank_file(self) -> Path:
-        return self.directory / f"rank{self._comm.rank}.npz"
+    def _rank_file(self, generation: int | None) -> Path:
+        if generation is None:  # written before checkpoints had generations
+            return self.directory / f"rank{self._comm.rank}.npz"
+        return self.directory / f"rank{self._comm.rank}.{generation}.npz"
+
+    def _saved_generation(self) -> int | None:
+        """The generation meta.json names (collective; None without a checkpoint)."""
+        meta = json.loads(self._meta_file.read_text()) if self._comm.rank == 0 and self._meta_file.exists() else None
+        return self._comm.bcast(None if meta is None else meta.get("generation", -1))
 
     @property
     def _meta_file(self) -> Path:
@@ -91,19 +98,22 @@ class Checkpoint:
         """
         if self._comm.rank == 0:
             self.directory.mkdir(parents=True, exist_ok=True)
-            if self._meta_file.exists():
-                self._meta_file.unlink()  # the rank files are about to change
-        self._comm.barrier()
-        partial = self._rank_file.with_suffix(".partial.npz")
+        previous = self._saved_generation()
+        generation = 0 if previous is None else previous + 1
+        rank_file = self._rank_file(generation)
+        partial = rank_file.with_suffix(".partial.npz")
         np.savez(partial, **self._arrays())
-        os.replace(partial, self._rank_file)
-        self._comm.barrier()
+        os.replace(partial, rank_file)
+        self._comm.barrier()  # every rank file of this generation is complete
         if self._comm.rank == 0:
-            meta = {"t": t, "dt": dt, "ranks": self._comm.size, **counters}
+            meta = {"t": t, "dt": dt, "ranks": self._comm.size, "generation": generation, **counters}
             partial = self._meta_file.with_suffix(".partial")
             partial.write_text(json.dumps(meta, indent=2))
             os.replace(partial, self._meta_file)
-        self._comm.barrier()
+        self._comm.barrier()  # meta.json names this generation: the older files can go
+        for old in self.directory.glob(f"rank{self._comm.rank}.*npz"):
+            if old != rank_file:
+                old.unlink(missing_ok=True)
 
     def load(self) -> dict:
         """Put the saved state into the problem; returns the saved time, step size and counters.
@@ -117,7 +127,7 @@ class Checkpoint:
         """
         refuse_unresumable(self.directory, self._comm)
         meta = self._comm.bcast(json.loads(self._meta_file.read_text()) if self._comm.rank == 0 else None)
-        with np.load(self._rank_file) as saved:
+        with np.load(self._rank_file(meta.get("generation"))) as saved:
             arrays = {key: saved[key] for key in saved.files}
         extra_fits = all(arrays.get(f"extra_{name}", np.zeros(0)).shape == f.x.array.shape
                          for name, f in self.extra.items())

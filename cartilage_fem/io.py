@@ -170,13 +170,18 @@ class ScalarHistory:
                 raise kept  # on every rank: the others would otherwise wait for rank 0 forever
             self.rows = kept
         if self._rank0:
+            # The kept rows go to a new file that then replaces the old one, so that a run killed
+            # here still has its history to resume with.
             path = Path(path)
             path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh = open(path, "w", newline="")
+            partial = path.with_suffix(".partial")
+            with open(partial, "w", newline="") as fh:
+                writer = csv.DictWriter(fh, fieldnames=self.columns)
+                writer.writeheader()
+                writer.writerows(self.rows)
+            os.replace(partial, path)
+            self._fh = open(path, "a", newline="")
             self._writer = csv.DictWriter(self._fh, fieldnames=self.columns)
-            self._writer.writeheader()
-            self._writer.writerows(self.rows)
-            self._fh.flush()
 
     def append(self, **row) -> None:
         """Add a row and write it (rank 0), flushed.
