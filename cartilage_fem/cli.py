@@ -2,6 +2,7 @@
 write a mesh::
 
     cartilage-fem run study.toml                  (also under mpiexec -n N)
+    cartilage-fem sweep sweep.toml                the rates times other keys over a grid
     cartilage-fem report results/indentation      table.md/.csv and the figures
     cartilage-fem mesh --level 10k --out plug.msh (or --layered l3)
 
@@ -23,6 +24,7 @@ from cartilage_fem.log import configure_logging
 from cartilage_fem.studies.config import load_config, resolved
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
+from cartilage_fem.studies.sweep import load_sweep, run_sweep
 
 logger = logging.getLogger(__name__)
 
@@ -38,6 +40,17 @@ def run(args) -> int:
         run_study(study, config.directory / f"rate_{study.rate:g}", comm, domain=domain,
                   resume=config.resume or args.resume, swollen_cache=config.swollen_cache)
     return 0
+
+
+def sweep(args) -> int:
+    """Every case of the sweep (all checked first); status 1 if a run failed."""
+    swept = load_sweep(args.config)
+    comm = MPI.COMM_WORLD
+    configure_logging(swept.cases[0].config.log_level)
+    rows = run_sweep(swept, comm, resume=args.resume)
+    if comm.rank == 0:
+        print(swept.directory / "sweep.md")
+    return 0 if all(row["complete"] for row in rows) else 1
 
 
 def report(args) -> int:
@@ -64,6 +77,10 @@ def parser() -> argparse.ArgumentParser:
     run_parser.add_argument("config", type=Path, help="the study's TOML file")
     run_parser.add_argument("--resume", action="store_true", help="skip finished rates, continue a stopped one")
     run_parser.set_defaults(action=run)
+    sweep_parser = commands.add_parser("sweep", help="run the study's rates times other keys over a grid")
+    sweep_parser.add_argument("config", type=Path, help="a study's TOML file with a [sweep] table")
+    sweep_parser.add_argument("--resume", action="store_true", help="skip finished runs, continue stopped ones")
+    sweep_parser.set_defaults(action=sweep)
     report_parser = commands.add_parser("report", help="table and figures of a study's results")
     report_parser.add_argument("results", type=Path, help="the study's output directory (holds rate_<r>/)")
     report_parser.add_argument("--figures", action=argparse.BooleanOptionalAction, default=True)

@@ -70,6 +70,8 @@ def load_config(path: str | Path) -> StudyConfig:
 def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
     """Check a configuration already read from TOML; relative paths are taken from base."""
     sections = {"study", "material", "damage", "output"}
+    if "sweep" in data:
+        raise InputError("a [sweep] table is run by `cartilage-fem sweep`, not `cartilage-fem run`")
     for name, value in data.items():
         if name not in sections:
             raise InputError(f"unknown section [{name}]; allowed: {sorted(sections)}")

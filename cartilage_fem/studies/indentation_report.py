@@ -16,6 +16,7 @@ default, `DamageParameters.damaged_threshold`).
 """
 
 import csv
+import itertools
 import json
 import math
 import re
@@ -472,8 +473,8 @@ def plot_force_indentation(runs, path: str | Path, size=(900, 650)) -> None:
         path: the PNG file.
         size: the image's (width, height) in pixels.
     """
-    curves = [(run, run.column("indentation_mm"), run.column("force_N")) for run in runs]
-    _line_chart(curves, "indentation (mm)", "force (N)", "Indentation force, full plug", path, size)
+    curves = [(rate_label(run), run.column("indentation_mm"), run.column("force_N")) for run in runs]
+    line_chart(curves, "indentation (mm)", "force (N)", "Indentation force, full plug", path, size)
 
 
 def plot_damage_depth(runs, path: str | Path, size=(900, 650)) -> None:
@@ -490,20 +491,37 @@ def plot_damage_depth(runs, path: str | Path, size=(900, 650)) -> None:
     for run in runs:
         depth = 100 * run.column("depth_of_max_collagen_damage_on_axis")
         known = np.isfinite(depth)
-        curves.append((run, 100 * run.compression[known], depth[known]))
-    _line_chart(curves, "compression (%)", "depth of max D_c on the axis (% height)",
+        curves.append((rate_label(run), 100 * run.compression[known], depth[known]))
+    line_chart(curves, "compression (%)", "depth of max D_c on the axis (% height)",
                 "Where collagen damage is largest", path, size)
 
 
-def _line_chart(curves, x_label, y_label, title, path, size) -> None:
-    """curves: (run, x, y) per rate; one line each, labelled by the rate, into a PNG."""
+def rate_label(run: RateRun) -> str:
+    """A run's legend entry: its rate, and whether it is incomplete."""
+    return f"{run.rate:g} mm/min" + ("" if run.complete else " (incomplete)")
+
+
+def line_chart(curves, x_label: str, y_label: str, title: str, path: str | Path, size=(900, 650),
+               markers: bool = False) -> None:
+    """Curves as lines into a PNG (pyvista's 2D chart, off screen).
+
+    Args:
+        curves: (label, x, y) per line (empty ones are skipped; the colours repeat after
+            len(COLOURS) lines).
+        x_label, y_label, title: the chart's texts.
+        path: the PNG file.
+        size: the image's (width, height) in pixels.
+        markers: also mark the points (for curves of a few points, or of one).
+    """
     pv = _pyvista()
     chart = pv.Chart2D(x_label=x_label, y_label=y_label)
     chart.title = title
-    for (run, x, y), colour in zip(curves, COLOURS):
+    for (label, x, y), colour in zip(curves, itertools.cycle(COLOURS)):
         if len(x):
-            label = f"{run.rate:g} mm/min" + ("" if run.complete else " (incomplete)")
+            x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
             chart.line(x, y, color=colour, width=2.5, label=label)
+            if markers:
+                chart.scatter(x, y, color=colour, size=12, style="o")
     for axis in (chart.x_axis, chart.y_axis):
         axis.label_size, axis.tick_label_size = 18, 14
     chart.legend_visible = True
