@@ -4,7 +4,7 @@ write a mesh::
     cartilage-fem run study.toml                  (also under mpiexec -n N)
     cartilage-fem sweep sweep.toml                the rates times other keys over a grid
     cartilage-fem report results/indentation      table.md/.csv and the figures
-    cartilage-fem mesh --level 10k --out plug.msh (or --layered l3)
+    cartilage-fem mesh --level 10k --out plug.msh (or --layered l3, or --dome)
 
 A bad input (configuration key, value, file) prints one line naming it and exits with status 2,
 before any mesh is built.
@@ -18,7 +18,7 @@ from pathlib import Path
 from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
-from cartilage_fem.geometry import read_gmsh, write_layered_plug, write_quarter_plug
+from cartilage_fem.geometry import read_gmsh, write_dome, write_layered_plug, write_quarter_plug
 from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
 from cartilage_fem.studies.config import load_config, resolved
@@ -62,7 +62,9 @@ def report(args) -> int:
 
 
 def mesh(args) -> int:
-    if args.layered:
+    if args.dome:
+        path = write_dome(args.out, surface_radius=args.surface_radius, rim_angle=args.rim_angle)
+    elif args.layered:
         path = write_layered_plug(args.out, args.layered)
     else:
         path = write_quarter_plug(args.out, args.level, cell_type=args.cell_type)
@@ -88,7 +90,13 @@ def parser() -> argparse.ArgumentParser:
     mesh_parser = commands.add_parser("mesh", help="write a quarter-plug mesh to a .msh file")
     mesh_parser.add_argument("--level", default="coarse", help="graded tetrahedra: coarse, 5k, 10k, 20k")
     mesh_parser.add_argument("--cell-type", default="tetrahedron", choices=["tetrahedron", "hexahedron"])
-    mesh_parser.add_argument("--layered", choices=["l1", "l2", "l3", "r1", "r2", "r3"], help="layered hexahedra instead")
+    mesh_parser.add_argument("--layered", choices=["l1", "l2", "l3", "r1", "r2", "r3"],
+                             help="layered hexahedra instead")
+    mesh_parser.add_argument("--dome", action="store_true",
+                             help="a dome-shaped cap on a rigid bone instead (geometry.dome; study.depth_from "
+                                  "= 'mesh')")
+    mesh_parser.add_argument("--surface-radius", type=float, default=6.0, help="the dome's surface radius, mm")
+    mesh_parser.add_argument("--rim-angle", type=float, default=30.0, help="the dome's rim, degrees from the axis")
     mesh_parser.add_argument("--out", type=Path, required=True, help="the .msh file")
     mesh_parser.set_defaults(action=mesh)
     return main_parser

@@ -23,6 +23,7 @@ from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
 from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact
 from cartilage_fem.errors import InputError
+from cartilage_fem.geometry.depth import depth_from_surfaces, surface_normal
 from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
@@ -44,6 +45,7 @@ logger = logging.getLogger(__name__)
 PAPER_RATES = (5.0, 15.0, 60.0, 120.0)  # mm/min
 # Fields are written at these fractions of the indentation depth: 5, 10, ..., 27.5, 30 % of a
 # 1 mm plug for the paper's 0.3 mm (the compressions of its Figs. 6-8).
+DEPTH_SOURCES = ("coordinate", "mesh")  # IndentationStudy.depth_from
 OUTPUT_FRACTIONS = (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)
 CHECKPOINT_EVERY = 20  # steps, besides every output time
 REQUIRED_BOUNDARIES = ("bottom", "top", "lateral", "symmetry_x", "symmetry_y")
@@ -82,6 +84,10 @@ class IndentationStudy:
         linear_solver: "lu" (MUMPS, the default) or "fieldsplit" (FGMRES with the Schur-complement
             GAMG preconditioner of solver.block_preconditioner_options; factorisation_lag must
             then be 1).
+        depth_from: where the normalised depth of Eq. 9 and the arcade come from: "coordinate"
+            (a flat plug: 1 - z / thickness, the fibres about e_z) or "mesh" (any layer, e.g. the
+            curved geometry.dome: a Laplace solve between the faces "top" and "bottom", the
+            fibres along its gradient; geometry.depth). On a flat plug both give the same fields.
         parameters: Table 1.
         damage: the damage parameters (Eqs. 10-14).
 
@@ -89,7 +95,7 @@ class IndentationStudy:
         InputError: a rate not > 0, an indentation depth outside (0, thickness), an indenter not
             smaller than the plug, min_steps < 1, penalty not > 0, augmentations < 0,
             penetration_tolerance not > 0, factorisation_lag < 1, quadrature_degree < 1, an unknown
-            linear_solver, or a factorisation lag with the fieldsplit solver.
+            linear_solver or depth_from, or a factorisation lag with the fieldsplit solver.
     """
 
     rate: float = 5.0
@@ -107,6 +113,7 @@ class IndentationStudy:
     quadrature_degree: int = 4
     extrapolate: bool = True
     linear_solver: str = "lu"
+    depth_from: str = "coordinate"
     parameters: FRPVESParameters = TABLE_1
     damage: DamageParameters = field(default_factory=DamageParameters)
 
@@ -126,6 +133,8 @@ class IndentationStudy:
         reused_factorisation_options(self.factorisation_lag)  # raises for a lag < 1
         Discretisation(quadrature_degree=self.quadrature_degree)  # raises for a degree < 1
         linear_solver_options(self.linear_solver)  # raises for an unknown solver
+        if self.depth_from not in DEPTH_SOURCES:
+            raise InputError(f"depth_from must be one of {DEPTH_SOURCES}, got {self.depth_from!r}")
         if self.linear_solver != "lu" and self.factorisation_lag != 1:
             raise InputError("factorisation_lag reuses an LU factorisation: it needs linear_solver 'lu'")
 
@@ -222,9 +231,14 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     if missing:
         raise InputError(f"the mesh lacks the boundary tags {missing} (needs {list(REQUIRED_BOUNDARIES)})")
     discretisation = Discretisation(quadrature_degree=study.quadrature_degree)
-    depth = depth_from_coordinate(domain.mesh, surface=study.thickness, bone=0.0)
+    if study.depth_from == "mesh":
+        depth = depth_from_surfaces(domain, surface="top", bone="bottom")
+        fibres = FibreNetwork.arcade(depth, normal=surface_normal(depth))
+    else:
+        depth = depth_from_coordinate(domain.mesh, surface=study.thickness, bone=0.0)
+        fibres = FibreNetwork.arcade(depth)
     material = FRPVESMaterial(Composition.from_depth(depth, discretisation.quadrature_degree),
-                              FibreNetwork.arcade(depth), study.parameters, Damage(study.damage))
+                              fibres, study.parameters, Damage(study.damage))
     indenter = Indenter(study)
     contact = RigidSphereContact("top", study.indenter_radius, indenter.centre, study.penalty,
                                  study.augmentations, study.penetration_tolerance)

@@ -452,7 +452,7 @@ def write_csv(rows: list[dict], path: str | Path) -> None:
 # --- figures (pyvista, off screen) ----------------------------------------------------------
 
 COLOURS = ("blue", "orange", "green", "red", "purple", "brown", "black")
-VIEW = (0.0, 1.5, 0.0, 1.0)  # x and z range shown in the sections, mm
+VIEW = (0.0, 1.5, 0.0, 1.0)  # x and z range shown in the sections, mm (z from lower for a curved layer)
 POINT_FIELDS = ("displacement", "fluid_pressure")  # P1, per vertex; the others are per cell (DG0)
 FIGURE_FIELDS = ("collagen_damage", "matrix_damage", "displacement", "fibre_strain_1", "fibre_strain_3",
                  "matrix_deviatoric_strain")
@@ -581,6 +581,9 @@ def _panel(plotter, fields, name, label, indenter=None, clim=(0.0, 1.0)):
             arc = np.c_[radius * np.cos(angle), np.full_like(angle, -1e-3), centre + radius * np.sin(angle)]
             plotter.add_mesh(pv.lines_from_points(arc), color="black", line_width=2)
     x0, x1, z0, z1 = VIEW
+    if fields is not None:  # a curved layer (geometry.dome) reaches below the plug's bottom
+        points = np.asarray(fields["points"])
+        z0 = min(z0, points[points[:, 0] <= x1, 2].min(initial=z0))
     z0, z1 = z0 - 0.02, z1 + 0.22  # room for the swollen surface and the label above it
     centre = ((x0 + x1) / 2, 0.0, (z0 + z1) / 2)
     plotter.camera_position = [(centre[0], -10.0, centre[2]), centre, (0.0, 0.0, 1.0)]
