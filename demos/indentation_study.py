@@ -49,8 +49,8 @@ def parse_arguments(argv=None):
     parser.add_argument("--rates", type=float, nargs="+", default=list(PAPER_RATES), help="mm/min")
     parser.add_argument("--depth", type=float, default=STUDY.indentation_depth, help="indentation depth, mm")
     parser.add_argument("--level", default=STUDY.level,
-                        help="mesh: coarse, 5k, 10k or 20k (graded tetrahedra), or l1, l2, l3 (layered "
-                             "hexahedra resolving l under the indenter)")
+                        help="mesh: coarse, 5k, 10k or 20k (graded tetrahedra), or l1-l3, r1-r3 (layered "
+                             "hexahedra; r1-r3 resolve l in depth under the indenter)")
     parser.add_argument("--cell-type", default=STUDY.cell_type, choices=["tetrahedron", "hexahedron"])
     parser.add_argument("--local", action="store_true", help="local damage (no averaging)")
     parser.add_argument("--length", type=float, default=DAMAGE.length, help="non-local length l, mm")

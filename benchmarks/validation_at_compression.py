@@ -1,0 +1,80 @@
+"""Meshes compared at equal compression: the damage of several study variants at chosen compressions.
+
+The validation table (benchmarks/validation_table.py) compares runs at their end, 30 % compression.
+A run on a fine mesh that stopped early (the resolving meshes of geometry.layered_plug take hours
+per rate) can still be compared with the others up to where it got: this table gives, per variant
+and rate, at each chosen compression, the last accepted step at or below it (no interpolation
+between steps) and its history values: max D_c and D_m under the indenter, the collagen-damaged
+volume there, and the depth of the largest D_c near the axis; and the onset of D_c > 0.01 and
+> 0.1 (as in the validation table).
+
+    python benchmarks/validation_at_compression.py "coarse=benchmarks/measured/validation/coarse_swollen" \
+        "r1=benchmarks/measured/validation/r1_swollen" --compressions 5 10 15 > table.md
+"""
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from cartilage_fem.studies.indentation_report import SEVERE, find_rate_dirs, read_rate
+
+# (history column, heading, scale to %)
+COLUMNS = (
+    ("collagen_max_damage", "max D_c (%)"),
+    ("collagen_damaged_volume_fraction", "D_c > 0.01 volume under indenter (%)"),
+    ("depth_of_max_collagen_damage_on_axis", "depth of max D_c on axis (% height)"),
+    ("matrix_max_damage", "max D_m (%)"),
+)
+
+
+def onset(run, threshold: float) -> str:
+    """The compression (%) and depth (% height) of the first step with max D_c > threshold."""
+    above = np.flatnonzero(run.column("collagen_max_damage") > threshold)
+    if not above.size:
+        return f"not by {100 * run.compression[-1]:.1f}"
+    i = above[0]
+    depth = run.column("depth_of_max_collagen_damage_on_axis")[i]
+    return f"{100 * run.compression[i]:.1f} ({'' if np.isnan(depth) else f'{100 * depth:.0f}'})"
+
+
+def table(variants: dict[str, Path], compressions: list[float]) -> str:
+    head = ["variant", "rate (mm/min)", "compression (%)", *(h for _, h in COLUMNS)]
+    lines = ["| " + " | ".join(head) + " |", "|" + " --- |" * len(head)]
+    onsets = ["| variant | rate (mm/min) | reached (% compr.) | D_c > 0.01 onset: % compr. (depth, % height) "
+              "| D_c > 0.1 onset |", "| --- | --- | --- | --- | --- |"]
+    for label, out in variants.items():
+        for directory in find_rate_dirs(out):
+            run = read_rate(directory)
+            c = 100 * run.compression
+            onsets.append(f"| {label} | {run.rate:g} | {c[-1]:.1f} | {onset(run, run.damaged_threshold)} "
+                          f"| {onset(run, SEVERE)} |")
+            for target in compressions:
+                at = np.flatnonzero(c <= target * (1 + 1e-9))
+                if not at.size or c[-1] < target * (1 - 1e-9):
+                    continue  # not reached
+                i = at[-1]
+                values = [run.column(key)[i] for key, _ in COLUMNS]
+                cells = ["" if np.isnan(v) else f"{100 * v:.1f}" for v in values]
+                lines.append("| " + " | ".join([label, f"{run.rate:g}", f"{c[i]:.1f}", *cells]) + " |")
+    return "\n".join(onsets) + "\n\n" + "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("variants", nargs="+", metavar="LABEL=DIR", help="a study output directory and its label")
+    parser.add_argument("--compressions", nargs="+", type=float, default=[5.0, 10.0, 15.0, 20.0, 30.0],
+                        help="% of the thickness")
+    args = parser.parse_args(argv)
+    variants = {}
+    for item in args.variants:
+        label, sep, path = item.partition("=")
+        if not sep or not find_rate_dirs(path):
+            parser.error(f"{item!r}: expected LABEL=DIR with rate_<r> directories in DIR")
+        variants[label] = Path(path)
+    sys.stdout.write(table(variants, args.compressions))
+
+
+if __name__ == "__main__":
+    main()
