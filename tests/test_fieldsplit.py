@@ -21,7 +21,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from cartilage_fem.errors import InputError
-from cartilage_fem.solver import block_preconditioner_options, linear_solver_options
+from cartilage_fem.linear_solvers import block_preconditioner_options, linear_solver_options
 from cartilage_fem.studies.indentation import IndentationStudy, build
 
 

@@ -36,7 +36,7 @@ from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem, Discretisation
 from cartilage_fem.progress import RunProgress
-from cartilage_fem.solver import linear_solver_options, reused_factorisation_options
+from cartilage_fem.linear_solvers import linear_solver_options, reused_factorisation_options
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -76,13 +76,13 @@ class IndentationStudy:
         augmentations, penetration_tolerance: augmented-Lagrangian contact (0: pure penalty).
         min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
             more where damage needs smaller ones.
-        factorisation_lag: Newton iterations per LU factorisation (solver.reused_factorisation_options).
+        factorisation_lag: Newton iterations per LU factorisation (linear_solvers.reused_factorisation_options).
         quadrature_degree: of every integral and of the material's quadrature fields
             (problem.Discretisation).
         extrapolate: Newton starts each step from the last two states extrapolated
             (time_stepping.TimeStepping.extrapolate).
         linear_solver: "lu" (MUMPS, the default) or "fieldsplit" (FGMRES with the Schur-complement
-            GAMG preconditioner of solver.block_preconditioner_options; factorisation_lag must
+            GAMG preconditioner of linear_solvers.block_preconditioner_options; factorisation_lag must
             then be 1).
         depth_from: where the normalised depth of Eq. 9 and the arcade come from: "coordinate"
             (a flat plug: 1 - z / thickness, the fibres about e_z) or "mesh" (any layer, e.g. the
