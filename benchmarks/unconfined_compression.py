@@ -34,41 +34,14 @@ from pathlib import Path
 import numpy as np
 
 # cartilage_fem first: it loads the wheel's MPI and PETSc before mpi4py and petsc4py are imported.
-from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.geometry.quarter_cylinder import structured_quarter_cylinder
-from cartilage_fem.materials import CompressibleNeoHookean, ConstantPermeability
-from cartilage_fem.problem import BiphasicProblem
-from cartilage_fem.studies.unconfined_compression import unconfined_compression
-from cartilage_fem.time_stepping import TimeStepping, run
+from cartilage_fem.studies.unconfined_compression import ArmstrongTest, armstrong_problem, platen_forces
 from mpi4py import MPI
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
 from reference_solutions import armstrong_ramp_force  # noqa: E402
 
-RADIUS, E, NU, K, STRAIN, RAMP_TIME, T_END = 1.0, 1.0, 0.15, 1.0e-3, 1.0e-4, 100.0, 2000.0
+TEST = ArmstrongTest()
 CELL_TYPES = {"hex": "hexahedron", "tet": "tetrahedron"}
-
-
-def step_times(steps: int = 290, ramp_steps: int = 100) -> np.ndarray:
-    """The end times of the steps: ramp_steps equal steps to RAMP_TIME, then the rest growing
-    geometrically from the ramp's step to T_END (ratio by bisection).
-
-    Args:
-        steps: all steps.
-        ramp_steps: steps on the ramp.
-
-    Returns:
-        The times (s), the last T_END.
-    """
-    dt0 = RAMP_TIME / ramp_steps
-    n, hold = steps - ramp_steps, T_END - RAMP_TIME
-    lo, hi = 1.0, 2.0
-    for _ in range(200):  # sum_{i<n} dt0 q^i = hold
-        q = 0.5 * (lo + hi)
-        lo, hi = (q, hi) if dt0 * (q**n - 1) / (q - 1) < hold else (lo, q)
-    hold_times = RAMP_TIME + dt0 * np.cumsum(q ** np.arange(n))
-    hold_times[-1] = T_END
-    return np.concatenate([dt0 * np.arange(1, ramp_steps + 1), hold_times])
 
 
 def parse_level(level: str) -> tuple[int, int]:
@@ -77,17 +50,10 @@ def parse_level(level: str) -> tuple[int, int]:
     return int(cells), int(ring or cells)
 
 
-def build(comm, cell_type: str, level: str, order: int, rim_ratio: float = 1.0,
-          petsc_options: dict | None = None) -> BiphasicProblem:
+def build(comm, cell_type: str, level: str, order: int, rim_ratio: float = 1.0, petsc_options: dict | None = None):
     """The quarter-cylinder problem on the O-grid of `level` (parse_level)."""
     cells, ring = parse_level(level)
-    height = RADIUS / (2 * cells)
-    domain = structured_quarter_cylinder(comm, RADIUS, height, cells, 1, cell_type, order,
-                                         ring_cells=ring, rim_ratio=rim_ratio)
-    solid = CompressibleNeoHookean.from_young_poisson(E, NU)
-    return BiphasicProblem(domain, solid, ConstantPermeability(K),
-                           unconfined_compression(ramp(-STRAIN * height, RAMP_TIME)),
-                           petsc_options=petsc_options)
+    return armstrong_problem(comm, cells, ring, cell_type, order, rim_ratio, petsc_options, TEST)
 
 
 def measure(comm, cell: str, level: str, order: int, times: np.ndarray, rim_ratio: float = 1.0,
@@ -96,17 +62,11 @@ def measure(comm, cell: str, level: str, order: int, times: np.ndarray, rim_rati
     start = time.perf_counter()
     problem = build(comm, CELL_TYPES[cell], level, order, rim_ratio, petsc_options)
     setup = time.perf_counter() - start
-    forces = []
-
-    def record(info):
-        forces.append(-4.0 * problem.boundary_force("top", 2))
-
-    stepping = TimeStepping(dt_initial=10 * T_END)  # every step lands on the next output time
     start, start_cpu = time.perf_counter(), time.process_time()
-    history = run(problem, T_END, stepping, output_times=times, on_step=record)
+    forces, history = platen_forces(problem, times)
     wall, cpu = time.perf_counter() - start, time.process_time() - start_cpu
-    reference = armstrong_ramp_force(times, RADIUS, E, NU, K, STRAIN, RAMP_TIME)
-    forces = np.array(forces)
+    reference = armstrong_ramp_force(times, TEST.radius, TEST.youngs_modulus, TEST.poisson_ratio,
+                                     TEST.permeability, TEST.strain, TEST.ramp_time)
     error = np.max(np.abs(forces - reference)) / np.max(reference)
     cells = comm.allreduce(problem.domain.mesh.topology.index_map(3).size_local, op=MPI.SUM)
     dofs = problem.W.dofmap.index_map.size_global * problem.W.dofmap.index_map_bs
@@ -134,7 +94,7 @@ def main():
     parser.add_argument("--history", type=Path, help="CSV of the last run's force history")
     args, _ = parser.parse_known_args()  # the rest: PETSc's (e.g. -log_view)
     comm = MPI.COMM_WORLD
-    times = step_times(args.steps, args.ramp_steps)
+    times = TEST.step_times(args.steps, args.ramp_steps)
     petsc_options = {"pc_factor_mat_solver_type": args.lu}
     header = (f"{'element':>14} {'level':>5} {'cells':>6} {'DOFs':>6} {'steps':>5} {'Newton':>6} {'setup s':>7} "
               f"{'run s':>7} {'CPU s':>7} {'ms/step':>7} {'max err':>8}")

@@ -1,6 +1,7 @@
 """Unconfined compression of a biphasic cylinder against Armstrong, Lai & Mow (1984).
 
-The problem of benchmarks/unconfined_compression.py (the peer comparison): radius 1 mm, E = 1 MPa,
+The problem of benchmarks/unconfined_compression.py (the peer comparison,
+studies.unconfined_compression.ArmstrongTest): radius 1 mm, E = 1 MPa,
 nu = 0.15, k = 1e-3 mm^4/(N s), ramp to 1e-4 axial strain over 100 s, hold to 2000 s, frictionless
 sealed platens, drained side; the standard compressible neo-Hookean solid (linear at this strain),
 290 steps (100 of 1 s, then growing geometrically). The quarter cylinder is one layer of Q2/Q1
@@ -12,15 +13,11 @@ of the ramp, where the errors are largest): level 1 (3 hexahedra, 185 DOFs) 8.45
 time-discretisation share is ~1e-4). Runs in ~7 s with the kernels cached, ~17 s compiling them.
 """
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 from reference_solutions import armstrong_laplace_force, armstrong_ramp_force, armstrong_step_coefficients
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
-import unconfined_compression as benchmark  # noqa: E402
+from cartilage_fem.studies.unconfined_compression import ArmstrongTest, armstrong_problem, platen_forces
 
 A, E, NU, K, EPS, T0 = 1.0, 1.0, 0.15, 1.0e-3, 1.0e-4, 100.0
 
@@ -60,7 +57,12 @@ def test_armstrong_limits():
 
 
 def test_force_history_against_armstrong_1984(comm):
-    times = benchmark.step_times()
-    errors = {level: benchmark.measure(comm, "hex", level, 2, times)[0]["error"] for level in ("1", "2")}
+    test = ArmstrongTest()
+    times = test.step_times()
+    reference = armstrong_ramp_force(times, A, E, NU, K, EPS, T0)
+    errors = {}
+    for cells in (1, 2):
+        forces, _ = platen_forces(armstrong_problem(comm, cells, test=test), times)
+        errors[str(cells)] = np.max(np.abs(forces - reference)) / np.max(reference)
     assert errors["2"] < 3.0e-3
     assert errors["1"] > 2.5 * errors["2"]  # converging (measured 3.5x)
