@@ -129,6 +129,7 @@ class SphereContactTerm:
     Attributes:
         external_work: the form ∫ p_c n_c · v dA (reference area), subtracted in the residual.
         multiplier: lambda (MPa) at the face's nodes, None for pure penalty.
+        pressure_field: p_c (MPa) at the face's nodes, zero elsewhere, as of the last pressure().
     """
 
     def __init__(self, condition: RigidSphereContact, u, v, ds, msh, facets, degree: int):
@@ -151,6 +152,9 @@ class SphereContactTerm:
             self._update = fem.Expression(contact_pressure(gap, condition.penalty, self.multiplier), points)
         pressure = self.engaged * contact_pressure(gap, condition.penalty,
                                                    0.0 if self.multiplier is None else self.multiplier)
+        self.pressure_field = fem.Function(V, name="contact_pressure")
+        self._pressure_expression = fem.Expression(pressure, points)
+        self._face_points = V.tabulate_dof_coordinates()[self._face_dofs]  # reference coordinates
         self.external_work = pressure * ufl.dot(normal, v) * ds
         self._force = fem.form(pressure * normal[2] * ds)
         self._area = fem.form(ufl.conditional(ufl.lt(gap, 0.0), 1.0, 0.0) * ds)
@@ -231,6 +235,39 @@ class SphereContactTerm:
             g (mm), shape (n,).
         """
         return np.linalg.norm(X + u - self.origin.value - self.centre.value, axis=1) - self.condition.radius
+
+    def pressure(self) -> fem.Function:
+        """The contact pressure p_c (MPa) of the current state at the face's nodes (zero at every
+        other node), for output: the nodal values of the pressure the weak form integrates.
+
+        Returns:
+            pressure_field, updated.
+        """
+        values = fem.Function(self.pressure_field.function_space)
+        values.interpolate(self._pressure_expression)
+        self.pressure_field.x.array[:] = 0.0
+        self.pressure_field.x.array[self._face_dofs] = values.x.array[self._face_dofs]
+        return self.pressure_field
+
+    def contact_radius_bracket(self) -> tuple[float, float]:
+        """The contact radius (mm) bracketed by the face's nodes, about the z axis through the origin.
+
+        The reference radius of the outermost node with p_c > 0, and that of the innermost node
+        beyond it with p_c = 0 (on an axisymmetric contact the edge lies between them); the
+        mesh's nodal spacing there is the bracket's width.
+
+        Returns:
+            (inside, outside) in mm, over all ranks: (0, 0) out of contact; outside is inf when
+            every node beyond inside is in contact.
+        """
+        touching = self.pressure().x.array[self._face_dofs] > 0
+        offset = self._face_points[:, :2] - self.origin.value[:2]
+        r = np.hypot(offset[:, 0], offset[:, 1])
+        inside = global_max(self._comm, r[touching], empty=0.0)
+        if inside == 0.0:
+            return 0.0, 0.0
+        outside = -global_max(self._comm, -r[~touching & (r > inside)])
+        return inside, outside
 
     def force(self) -> float:
         """Axial force (N) the indenter exerts on the body (negative: pushing down).

@@ -57,7 +57,8 @@ class CellAverage:
 
 
 class XDMFSeries:
-    """u (P1 interpolation), p, and the material's output fields (cell averages), into one .xdmf/.h5 pair.
+    """u (P1 interpolation), p, the contact pressure of each contact (P1, zero off its face) and the
+    material's output fields (cell averages), into one .xdmf/.h5 pair.
 
     At chosen times; static fields (e.g. fibre directions) once, with the first write. A context manager
     (closes the file).
@@ -84,6 +85,9 @@ class XDMFSeries:
         degree = problem.discretisation.quadrature_degree
         self._averages = [CellAverage(expr, msh, name, degree)
                           for name, expr in problem.solid.output_fields(problem.deformation_gradient).items()]
+        names = ["contact_pressure" + ("" if i == 0 else f"_{i}") for i in range(len(problem.contacts))]
+        self._contacts = [(term, fem.Function(self.p.function_space, name=name))
+                          for term, name in zip(problem.contacts, names)]
         self._static = [] if append else list(static_fields)
         self._file = io.XDMFFile(msh.comm, str(self.path), "a" if append else "w")
         if not append:
@@ -101,6 +105,9 @@ class XDMFSeries:
         self._file.write_function(self.p, t)
         for average in self._averages:
             self._file.write_function(average.update(), t)
+        for term, pressure in self._contacts:  # MPa, at the contact face's vertices
+            pressure.interpolate(term.pressure())
+            self._file.write_function(pressure, t)
         for function in self._static:
             self._file.write_function(function, t)
         self._static = []  # written once

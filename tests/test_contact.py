@@ -8,14 +8,18 @@ solved here with brentq, is the reference for the contact force, the contact are
 penetration p / eps.
 """
 
+import numpy as np
 import pytest
+from dolfinx import fem
 from reference_solutions import neo_hookean_uniaxial_strain_stress
 from scipy.optimize import brentq
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.contact import RigidSphereContact
 from cartilage_fem.errors import InputError
+from cartilage_fem.geometry import create_box
 from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix
+from cartilage_fem.parallel import global_max
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.studies.confined_compression import confined_column, confinement
 from cartilage_fem.time_stepping import TimeStepping, run
@@ -80,3 +84,30 @@ def test_augmented_lagrangian_drives_the_penetration_below_its_tolerance(comm):
 def test_bad_augmentation_input():
     with pytest.raises(InputError, match="augmentations"):
         RigidSphereContact("top", 1.0, lambda t: (0, 0, 0), 10.0, augmentations=-1)
+
+
+@pytest.mark.mpi
+def test_the_contact_pressure_field_and_radius_bracket_are_the_closed_form_at_the_nodes(comm):
+    # The undeformed top of a box (z = HEIGHT) and a sphere lowered by DEPTH into it: at a face
+    # node at radius r the gap is sqrt(r^2 + (R - DEPTH)^2) - R, so p_c = eps <-gap>_+ there, and
+    # the contact's edge is at a = sqrt(2 R DEPTH - DEPTH^2); the nodes either side bracket it.
+    radius, depth = 1.0, 0.05
+    domain = create_box(comm, (0.6, 0.6, HEIGHT), (12, 12, 2))
+    contact = RigidSphereContact("top", radius, lambda t: (0.0, 0.0, HEIGHT + radius - depth), PENALTY)
+    problem = BiphasicProblem(domain, NeoHookeanMatrix(G, N_S0), ConstantPermeability(1.0),
+                              [bc.Displacement("bottom"), contact])
+    term = problem.contacts[0]
+    field = term.pressure()
+    V = field.function_space
+    top = fem.locate_dofs_topological(V, 2, domain.facets(domain.tag("top")))
+    x = V.tabulate_dof_coordinates()
+    r = np.hypot(x[top, 0], x[top, 1])
+    expected = PENALTY * np.maximum(radius - np.sqrt(r**2 + (radius - depth) ** 2), 0.0)
+    assert np.max(np.abs(field.x.array[top] - expected)) <= 1e-12 * PENALTY * depth
+    others = np.setdiff1d(np.arange(field.x.array.size), top)
+    assert np.all(field.x.array[others] == 0.0)
+    edge = np.sqrt(2 * radius * depth - depth**2)
+    inside, outside = term.contact_radius_bracket()
+    assert inside == pytest.approx(global_max(comm, r[r < edge]), rel=1e-12)
+    assert outside == pytest.approx(-global_max(comm, -r[r > edge]), rel=1e-12)
+    assert inside < edge < outside

@@ -59,6 +59,7 @@ HISTORY_COLUMNS = [
     "surface_z_on_axis_mm",
     "collagen_damaged_volume_fraction_contact", "collagen_max_damage_contact",
     "matrix_damaged_volume_fraction_contact", "matrix_max_damage_contact",
+    "contact_radius_inside_mm", "contact_radius_outside_mm",
 ]
 
 
@@ -498,12 +499,14 @@ class StepRecorder:
         surface_z = self.study.thickness + surface_displacement_on_axis(self.problem, self.study)[2]
         contact_radius = np.sqrt(4 * self.contact.contact_area() / np.pi)
         in_contact = self.damage.summary(region=contact_zone(self.study, contact_radius))
+        inside, outside = self.contact.contact_radius_bracket()
         self.history.append(t_s=info.t, indentation_mm=indentation, force_N=-4 * self.contact.force(),
                             contact_radius_mm=contact_radius,
                             penetration_mm=penetration, newton_iterations=info.newton_iterations,
                             rejected_newton_iterations=info.rejected_newton_iterations,
                             depth_of_max_collagen_damage_on_axis=self._depth_of_max_collagen_damage_on_axis(),
-                            surface_z_on_axis_mm=surface_z, **summary,
+                            surface_z_on_axis_mm=surface_z, contact_radius_inside_mm=inside,
+                            contact_radius_outside_mm=outside, **summary,
                             **{f"{key}_contact": value for key, value in in_contact.items()})
         if info.is_output_time:
             self.xdmf.write(info.t)

@@ -303,6 +303,8 @@ def rate_row(run: RateRun) -> dict:
     row["matrix_onset_compression_pct"] = None if j is None else _pct(c[j])
     row["force_N"] = last.get("force_N")
     row["contact_radius_mm"] = last.get("contact_radius_mm")
+    row["contact_radius_inside_mm"] = last.get("contact_radius_inside_mm")
+    row["contact_radius_outside_mm"] = last.get("contact_radius_outside_mm")
     row["penetration_mm"] = last.get("penetration_mm")
     row["surface_travel_on_axis_mm"] = run.touch_z - last["surface_z_on_axis_mm"] if last else None
     row["steps"] = len(run.rows)
@@ -348,8 +350,11 @@ def comparison_table(rate_dirs) -> list[dict]:
     - depth_of_max_collagen_damage_pct: the same depth at the end.
     - matrix_onset_compression_pct: as collagen_onset_compression_pct for max D_m.
     - force_N: indenter force on the full plug (4 x the quarter) at the end; contact_radius_mm:
-      sqrt(4 x quarter contact area / pi) at the end; penetration_mm: the largest penetration of
-      the surface's vertices into the sphere at the end.
+      sqrt(4 x quarter contact area / pi) at the end (the area counted at quadrature points in
+      contact); contact_radius_inside_mm, contact_radius_outside_mm: the reference radii of the
+      outermost surface node with contact pressure and the innermost without beyond it, which
+      bracket the contact's edge (SphereContactTerm.contact_radius_bracket); penetration_mm: the
+      largest penetration of the surface's vertices into the sphere at the end.
     - surface_travel_on_axis_mm: how far the top surface on the axis has moved down between t = 0
       (swollen, the indenter touching: summary's indenter_touch_z_mm) and the end (history's
       surface_z_on_axis_mm); less than the indenter's travel by the penalty contact's
