@@ -153,6 +153,7 @@ class SphereContactTerm:
         pressure = self.engaged * contact_pressure(gap, condition.penalty,
                                                    0.0 if self.multiplier is None else self.multiplier)
         self.pressure_field = fem.Function(V, name="contact_pressure")
+        self._pressure_everywhere = fem.Function(V)  # the expression at every node, before masking
         self._pressure_expression = fem.Expression(pressure, points)
         self._face_points = V.tabulate_dof_coordinates()[self._face_dofs]  # reference coordinates
         self.external_work = pressure * ufl.dot(normal, v) * ds
@@ -243,10 +244,9 @@ class SphereContactTerm:
         Returns:
             pressure_field, updated.
         """
-        values = fem.Function(self.pressure_field.function_space)
-        values.interpolate(self._pressure_expression)
+        self._pressure_everywhere.interpolate(self._pressure_expression)
         self.pressure_field.x.array[:] = 0.0
-        self.pressure_field.x.array[self._face_dofs] = values.x.array[self._face_dofs]
+        self.pressure_field.x.array[self._face_dofs] = self._pressure_everywhere.x.array[self._face_dofs]
         return self.pressure_field
 
     def contact_radius_bracket(self) -> tuple[float, float]:
