@@ -86,7 +86,6 @@ def test_bad_augmentation_input():
         RigidSphereContact("top", 1.0, lambda t: (0, 0, 0), 10.0, augmentations=-1)
 
 
-@pytest.mark.mpi
 def test_the_contact_pressure_field_and_radius_bracket_are_the_closed_form_at_the_nodes(comm):
     # The undeformed top of a box (z = HEIGHT) and a sphere lowered by DEPTH into it: at a face
     # node at radius r the gap is sqrt(r^2 + (R - DEPTH)^2) - R, so p_c = eps <-gap>_+ there, and
@@ -111,3 +110,8 @@ def test_the_contact_pressure_field_and_radius_bracket_are_the_closed_form_at_th
     assert inside == pytest.approx(global_max(comm, r[r < edge]), rel=1e-12)
     assert outside == pytest.approx(-global_max(comm, -r[r > edge]), rel=1e-12)
     assert inside < edge < outside
+
+
+@pytest.mark.mpi
+def test_the_contact_pressure_field_and_radius_bracket_on_several_ranks(comm):
+    test_the_contact_pressure_field_and_radius_bracket_are_the_closed_form_at_the_nodes(comm)
