@@ -9,7 +9,10 @@ volume there, and the depth of the largest D_c near the axis; and the onset of D
 > 0.1 (as in the validation table).
 
     python benchmarks/validation_at_compression.py "coarse=benchmarks/measured/validation/coarse_swollen" \
-        "r1=benchmarks/measured/validation/r1_swollen" --compressions 5 10 15 > table.md
+        "r1=benchmarks/measured/validation/r1_swollen" --compressions 5 10 15 --figure meshes.png > table.md
+
+--figure draws max D_c and the depth of the largest D_c on the axis against compression, a line
+per variant and rate (the paper's Fig. 4 compares meshes the same way).
 """
 
 import argparse
@@ -18,7 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cartilage_fem.studies.indentation_report import SEVERE, find_rate_dirs, read_rate
+from cartilage_fem.studies.indentation_report import SEVERE, find_rate_dirs, line_chart, read_rate
 
 # (history column, heading, scale to %)
 COLUMNS = (
@@ -61,11 +64,27 @@ def table(variants: dict[str, Path], compressions: list[float]) -> str:
     return "\n".join(onsets) + "\n\n" + "\n".join(lines) + "\n"
 
 
+def figures(variants: dict[str, Path], path: Path) -> None:
+    """max D_c (path) and the depth of the largest D_c on the axis (path with _depth) against compression."""
+    runs = [(label, read_rate(d)) for label, out in variants.items() for d in find_rate_dirs(out)]
+    curves = [(f"{label}, {run.rate:g} mm/min", 100 * run.compression, 100 * run.column("collagen_max_damage"))
+              for label, run in runs]
+    line_chart(curves, "compression (%)", "max D_c under the indenter (%)", "Collagen damage by mesh", path)
+    curves = []
+    for label, run in runs:
+        depth = 100 * run.column("depth_of_max_collagen_damage_on_axis")
+        known = np.isfinite(depth)
+        curves.append((f"{label}, {run.rate:g} mm/min", 100 * run.compression[known], depth[known]))
+    line_chart(curves, "compression (%)", "depth of max D_c on the axis (% height)", "Where collagen damage is largest",
+               path.with_name(path.stem + "_depth" + path.suffix))
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("variants", nargs="+", metavar="LABEL=DIR", help="a study output directory and its label")
     parser.add_argument("--compressions", nargs="+", type=float, default=[5.0, 10.0, 15.0, 20.0, 30.0],
                         help="% of the thickness")
+    parser.add_argument("--figure", type=Path, help="a PNG of max D_c against compression (and *_depth.png)")
     args = parser.parse_args(argv)
     variants = {}
     for item in args.variants:
@@ -74,6 +93,8 @@ def main(argv=None) -> None:
             parser.error(f"{item!r}: expected LABEL=DIR with rate_<r> directories in DIR")
         variants[label] = Path(path)
     sys.stdout.write(table(variants, args.compressions))
+    if args.figure:
+        figures(variants, args.figure)
 
 
 if __name__ == "__main__":
