@@ -46,6 +46,7 @@ PAPER_RATES = (5.0, 15.0, 60.0, 120.0)  # mm/min
 # Fields are written at these fractions of the indentation depth: 5, 10, ..., 27.5, 30 % of a
 # 1 mm plug for the paper's 0.3 mm (the compressions of its Figs. 6-8).
 DEPTH_SOURCES = ("coordinate", "mesh")  # IndentationStudy.depth_from
+HOLD_OUTPUT_FRACTIONS = (0.001, 0.01, 0.1, 1.0)  # of the hold: relaxation is fastest at its start
 OUTPUT_FRACTIONS = (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)
 CHECKPOINT_EVERY = 20  # steps, besides every output time
 REQUIRED_BOUNDARIES = ("bottom", "top", "lateral", "symmetry_x", "symmetry_y")
@@ -77,6 +78,9 @@ class IndentationStudy:
         augmentations, penetration_tolerance: augmented-Lagrangian contact (0: pure penalty).
         min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
             more where damage needs smaller ones.
+        hold_time: after the ramp the indenter holds its depth this long (s; 0: the paper's
+            ramp alone), while the tissue relaxes: the steps then grow (up to hold_time /
+            min_steps) as the relaxation slows down.
         factorisation_lag: Newton iterations per LU factorisation (linear_solvers.reused_factorisation_options).
         quadrature_degree: of every integral and of the material's quadrature fields
             (problem.Discretisation).
@@ -110,6 +114,7 @@ class IndentationStudy:
     augmentations: int = 0
     penetration_tolerance: float = 1.0e-3
     min_steps: int = 30
+    hold_time: float = 0.0
     factorisation_lag: int = 1
     quadrature_degree: int = 4
     extrapolate: bool = True
@@ -129,6 +134,8 @@ class IndentationStudy:
                              f"(radius {self.plug_radius} mm)")
         if self.min_steps < 1 or not self.penalty > 0:
             raise InputError("need min_steps >= 1 and penalty > 0")
+        if not (self.hold_time >= 0 and np.isfinite(self.hold_time)):
+            raise InputError(f"hold_time must be >= 0 s, got {self.hold_time}")
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
         reused_factorisation_options(self.factorisation_lag)  # raises for a lag < 1
@@ -145,9 +152,22 @@ class IndentationStudy:
         return self.indentation_depth / (self.rate / 60.0)
 
     @property
+    def end_time(self) -> float:
+        """s, the end of the ramp and of the hold after it."""
+        return self.ramp_time + self.hold_time
+
+    @property
     def output_times(self) -> list[float]:
-        """s, the times of the XDMF fields besides t = 0 (OUTPUT_FRACTIONS of the ramp)."""
-        return [self.ramp_time * f for f in OUTPUT_FRACTIONS]
+        """s, the times of the XDMF fields besides t = 0: OUTPUT_FRACTIONS of the ramp, then
+        HOLD_OUTPUT_FRACTIONS of the hold."""
+        ramp = [self.ramp_time * f for f in OUTPUT_FRACTIONS]
+        return ramp + ([self.ramp_time + self.hold_time * f for f in HOLD_OUTPUT_FRACTIONS] if self.hold_time else [])
+
+    def max_step(self, t: float) -> float:
+        """s, the largest time step at time t: ramp time / min_steps on the ramp, hold time /
+        min_steps in the hold (the step grows there only as fast as Newton allows)."""
+        ramp_step = self.ramp_time / self.min_steps
+        return ramp_step if t < self.ramp_time * (1 - 1e-12) else max(ramp_step, self.hold_time / self.min_steps)
 
 
 class Indenter:
@@ -167,13 +187,12 @@ class Indenter:
         """The centre (mm) relative to the touch point on the axis.
 
         Args:
-            t: time (s) since touching; negative times are t = 0.
+            t: time (s) since touching; negative times are t = 0; after the ramp it holds.
 
         Returns:
             (x, y, z) of the centre (mm).
         """
-        s = self.study
-        return (0.0, 0.0, s.indenter_radius - s.rate / 60.0 * max(t, 0.0))
+        return (0.0, 0.0, self.study.indenter_radius - self.indentation(max(t, 0.0)))
 
     def indentation(self, t: float) -> float:
         """mm travelled since touching, at time t (s).
@@ -320,10 +339,10 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     write_json(summary_file, summary, comm)
 
     recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored)
-    stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.ramp_time / study.min_steps,
+    stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.max_step,
                             dt_min=1e-6 * study.ramp_time, extrapolate=study.extrapolate)
     try:
-        steps = run(problem, study.ramp_time, stepping, output_times=study.output_times, on_step=recorder,
+        steps = run(problem, study.end_time, stepping, output_times=study.output_times, on_step=recorder,
                     t_start=done["t"])  # step, record
     except KeyboardInterrupt:  # Ctrl-C: keep the last accepted step resumable
         if recorder.last is not None:
@@ -344,7 +363,8 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 
 
 # Settings that do not change the free-swollen state (the indenter is not there yet)
-LOADING_SETTINGS = ("rate", "indentation_depth", "penalty", "augmentations", "penetration_tolerance", "min_steps",
+LOADING_SETTINGS = ("rate", "indentation_depth", "hold_time", "penalty", "augmentations", "penetration_tolerance",
+                    "min_steps",
                     "factorisation_lag", "extrapolate", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
@@ -473,7 +493,7 @@ class StepRecorder:
         self.newton_iterations = done["newton_iterations"]  # running totals, accepted and rejected
         self.rejected_newton_iterations = done["rejected_newton_iterations"]
         self.last = None  # the StepInfo of the last accepted step
-        self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.ramp_time, self.comm)
+        self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.end_time, self.comm)
         points = self.damage.points
         self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.indenter_radius  # owned points
         self._axis_heights = points[self._on_axis, 2]

@@ -116,9 +116,10 @@ class RateRun:
 
     @property
     def output_compressions(self) -> tuple:
-        """The compressions (fractions of the thickness) of the output times, the fields in
-        solution.h5 besides t = 0."""
-        return tuple(self.compression_at(t) for t in self.summary["output_times_s"])
+        """The compressions (fractions of the thickness) of the ramp's output times, the fields in
+        solution.h5 besides t = 0 (and those of a hold after the ramp, at full depth)."""
+        ramp_end = self.time_at(self.depth / self.thickness)
+        return tuple(self.compression_at(t) for t in self.summary["output_times_s"] if t <= ramp_end * (1 + 1e-9))
 
     def compression_at(self, t: float) -> float:
         """The compression (fraction of the thickness) at time t (s) of the ramp."""
