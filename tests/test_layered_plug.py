@@ -139,11 +139,21 @@ def test_the_finest_level_resolves_l_and_the_levels_refine():
     stats = layered_plug_statistics(layered_plug(MPI.COMM_WORLD, "l3"), fine_radius=1.2, fine_depth=0.3)
     assert stats.fine_height_max <= 0.025 + 1e-9 and stats.fine_in_plane_max <= 0.05 + 1e-9
     assert stats.num_cells == layered_plug_counts(layered_plug_parameters("l3")).cells
-    cells = [layered_plug_counts(layered_plug_parameters(level)).cells for level in LEVELS]
-    assert cells == sorted(cells) and all(1.4 < b / a < 2.5 for a, b in zip(cells, cells[1:]))
-    sizes = [(LEVELS[level]["layer_height"], LEVELS[level]["in_plane_size"]) for level in LEVELS]
-    for coarse, fine in zip(sizes, sizes[1:]):
-        assert all(1.15 < c / f < 1.3 for c, f in zip(coarse, fine))
+    for sequence in (("l1", "l2", "l3"), ("r1", "r2", "r3")):
+        cells = [layered_plug_counts(layered_plug_parameters(level)).cells for level in sequence]
+        assert cells == sorted(cells) and all(1.4 < b / a < 2.5 for a, b in zip(cells, cells[1:]))
+        sizes = [(LEVELS[level]["layer_height"], LEVELS[level]["in_plane_size"]) for level in sequence]
+        for coarse, fine in zip(sizes, sizes[1:]):
+            assert all(1.15 < c / f < 1.3 for c, f in zip(coarse, fine))
+
+
+def test_every_r_level_resolves_l_in_depth():
+    # r1, measured on its mesh (2898 cells): layers of <= l = 0.025 mm in the top 0.3 mm within
+    # 1.2 mm of the axis, at in-plane edges up to 0.15 mm; r2 and r3 have thinner layers still.
+    stats = layered_plug_statistics(layered_plug(MPI.COMM_WORLD, "r1"), fine_radius=1.2, fine_depth=0.3)
+    assert stats.fine_height_max <= 0.025 + 1e-9 and stats.fine_in_plane_max <= 0.15 + 1e-9
+    assert stats.num_cells == layered_plug_counts(layered_plug_parameters("r1")).cells == 2898
+    assert all(LEVELS[level]["layer_height"] <= 0.025 + 1e-12 for level in ("r1", "r2", "r3"))
 
 
 @pytest.mark.parametrize("length, previous, growth", [(0.7, 0.025, 1.25), (1.55, 0.06, 1.3),
