@@ -28,6 +28,7 @@ from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
 from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.linear_solvers import linear_solver_options, reused_factorisation_options
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
 from cartilage_fem.materials.damage import Damage, DamageParameters
 from cartilage_fem.materials.fibres import FibreNetwork
@@ -36,7 +37,6 @@ from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem, Discretisation
 from cartilage_fem.progress import RunProgress
-from cartilage_fem.linear_solvers import linear_solver_options, reused_factorisation_options
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -45,9 +45,9 @@ logger = logging.getLogger(__name__)
 PAPER_RATES = (5.0, 15.0, 60.0, 120.0)  # mm/min
 # Fields are written at these fractions of the indentation depth: 5, 10, ..., 27.5, 30 % of a
 # 1 mm plug for the paper's 0.3 mm (the compressions of its Figs. 6-8).
-DEPTH_SOURCES = ("coordinate", "mesh")  # IndentationStudy.depth_from
-HOLD_OUTPUT_FRACTIONS = (0.001, 0.01, 0.1, 1.0)  # of the hold: relaxation is fastest at its start
 OUTPUT_FRACTIONS = (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)
+HOLD_OUTPUT_FRACTIONS = (0.001, 0.01, 0.1, 1.0)  # of a hold (hold_time): relaxation is fastest at its start
+DEPTH_SOURCES = ("coordinate", "mesh")  # IndentationStudy.depth_from
 CHECKPOINT_EVERY = 20  # steps, besides every output time
 REQUIRED_BOUNDARIES = ("bottom", "top", "lateral", "symmetry_x", "symmetry_y")
 
