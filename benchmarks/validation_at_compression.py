@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cartilage_fem.studies.indentation_report import SEVERE, find_rate_dirs, line_chart, read_rate
+from cartilage_fem.studies.indentation_report import damage_depth_curve, find_rate_dirs, line_chart, rate_row, read_rate
+from validation_table import variants_from
 
 # (history column, heading, scale to %)
 COLUMNS = (
@@ -32,14 +33,13 @@ COLUMNS = (
 )
 
 
-def onset(run, threshold: float) -> str:
-    """The compression (%) and depth (% height) of the first step with max D_c > threshold."""
-    above = np.flatnonzero(run.column("collagen_max_damage") > threshold)
-    if not above.size:
-        return f"not by {100 * run.compression[-1]:.1f}"
-    i = above[0]
-    depth = run.column("depth_of_max_collagen_damage_on_axis")[i]
-    return f"{100 * run.compression[i]:.1f} ({'' if np.isnan(depth) else f'{100 * depth:.0f}'})"
+def onset(row: dict, suffix: str) -> str:
+    """"compression (depth)" of the report's onset (rate_row: collagen_onset<suffix>_*), in %."""
+    compression = row[f"collagen_onset{suffix}_compression_pct"]
+    if compression is None:
+        return f"not by {row['compression_reached_pct']:.1f}"
+    depth = row[f"collagen_onset{suffix}_depth_pct"]
+    return f"{compression:.1f} ({'' if depth is None or np.isnan(depth) else f'{depth:.0f}'})"
 
 
 def table(variants: dict[str, Path], compressions: list[float]) -> str:
@@ -50,9 +50,9 @@ def table(variants: dict[str, Path], compressions: list[float]) -> str:
     for label, out in variants.items():
         for directory in find_rate_dirs(out):
             run = read_rate(directory)
+            row = rate_row(run)
             c = 100 * run.compression
-            onsets.append(f"| {label} | {run.rate:g} | {c[-1]:.1f} | {onset(run, run.damaged_threshold)} "
-                          f"| {onset(run, SEVERE)} |")
+            onsets.append(f"| {label} | {run.rate:g} | {c[-1]:.1f} | {onset(row, '')} | {onset(row, '_10')} |")
             for target in compressions:
                 at = np.flatnonzero(c <= target * (1 + 1e-9))
                 if not at.size or c[-1] < target * (1 - 1e-9):
@@ -70,11 +70,7 @@ def figures(variants: dict[str, Path], path: Path) -> None:
     curves = [(f"{label}, {run.rate:g} mm/min", 100 * run.compression, 100 * run.column("collagen_max_damage"))
               for label, run in runs]
     line_chart(curves, "compression (%)", "max D_c under the indenter (%)", "Collagen damage by mesh", path)
-    curves = []
-    for label, run in runs:
-        depth = 100 * run.column("depth_of_max_collagen_damage_on_axis")
-        known = np.isfinite(depth)
-        curves.append((f"{label}, {run.rate:g} mm/min", 100 * run.compression[known], depth[known]))
+    curves = [(f"{label}, {run.rate:g} mm/min", *damage_depth_curve(run)) for label, run in runs]
     line_chart(curves, "compression (%)", "depth of max D_c on the axis (% height)", "Where collagen damage is largest",
                path.with_name(path.stem + "_depth" + path.suffix))
 
@@ -86,12 +82,7 @@ def main(argv=None) -> None:
                         help="% of the thickness")
     parser.add_argument("--figure", type=Path, help="a PNG of max D_c against compression (and *_depth.png)")
     args = parser.parse_args(argv)
-    variants = {}
-    for item in args.variants:
-        label, sep, path = item.partition("=")
-        if not sep or not find_rate_dirs(path):
-            parser.error(f"{item!r}: expected LABEL=DIR with rate_<r> directories in DIR")
-        variants[label] = Path(path)
+    variants = variants_from(parser, args.variants)
     sys.stdout.write(table(variants, args.compressions))
     if args.figure:
         figures(variants, args.figure)

@@ -50,17 +50,22 @@ def table(variants: dict[str, Path]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def main(argv=None) -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("variants", nargs="+", metavar="LABEL=DIR", help="a study output directory and its label")
-    args = parser.parse_args(argv)
+def variants_from(parser: argparse.ArgumentParser, items: list[str]) -> dict[str, Path]:
+    """LABEL=DIR arguments as {label: directory}; a parser error for one without rate_<r> directories."""
     variants = {}
-    for item in args.variants:
+    for item in items:
         label, sep, path = item.partition("=")
         if not sep or not find_rate_dirs(path):
             parser.error(f"{item!r}: expected LABEL=DIR with rate_<r> directories in DIR")
         variants[label] = Path(path)
-    sys.stdout.write(table(variants))
+    return variants
+
+
+def main(argv=None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("variants", nargs="+", metavar="LABEL=DIR", help="a study output directory and its label")
+    args = parser.parse_args(argv)
+    sys.stdout.write(table(variants_from(parser, args.variants)))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Boundary-condition sets shared by several tests."""
+"""Boundary-condition sets and small studies shared by several tests."""
 
 from cartilage_fem import boundary_conditions as bc
 
@@ -8,3 +8,17 @@ SYMMETRY_AND_BATH = [
     bc.Displacement("x0", component=0), bc.Displacement("y0", component=1), bc.Displacement("bottom", component=2),
     bc.Drained("x1"), bc.Drained("y1"), bc.Drained("top"),
 ]
+
+# The small plug of test_resume (402 cells, quarter_plug(comm, None, **SMALL_PLUG)) and, as the
+# [study] and [damage] tables of a configuration on it written to plug.msh, a short run at
+# 120 mm/min to 4 % compression with damage strains from the stress-free mesh, so that it damages.
+SMALL_PLUG = {"fine_size": 0.4, "coarse_size": 1.0}
+SMALL_STUDY_TOML = """\
+[study]
+rates = [120.0]
+indentation_depth = 0.04
+min_steps = 8
+mesh = "plug.msh"
+[damage]
+strain_reference = "reference"
+"""

@@ -18,20 +18,13 @@ import time
 
 import numpy as np
 import pytest
+from setups import SMALL_PLUG, SMALL_STUDY_TOML
 
 from cartilage_fem.geometry import write_quarter_plug
 from cartilage_fem.studies.indentation_report import history_columns
 
-# The small plug of test_resume (402 cells); damage strains from the stress-free mesh so that the
-# 4 % compression damages and the killed state includes damage.
-CONFIG = """\
-[study]
-rates = [120.0]
-indentation_depth = 0.04
-min_steps = 8
-mesh = "plug.msh"
-[damage]
-strain_reference = "reference"
+# The small damaging study of tests/setups.py, so that the killed state includes damage.
+CONFIG = SMALL_STUDY_TOML + """\
 [output]
 directory = "{directory}"
 swollen_cache = "swollen"
@@ -62,7 +55,7 @@ def wait_for(path, process, timeout=300.0):
 @pytest.mark.skipif(os.environ.get("OMPI_COMM_WORLD_SIZE") or os.environ.get("PMI_SIZE"),
                     reason="starts its own serial runs")
 def test_a_run_killed_at_a_random_moment_resumes_to_the_unbroken_history(tmp_path):
-    write_quarter_plug(tmp_path / "plug.msh", None, fine_size=0.4, coarse_size=1.0)
+    write_quarter_plug(tmp_path / "plug.msh", None, **SMALL_PLUG)
     unbroken, killed = write_config(tmp_path, "unbroken"), write_config(tmp_path, "killed")
     # The unbroken run swells and fills the cache both runs share, so that their indentation
     # phases start from the same saved state; its indentation phase sets the window of the kill.

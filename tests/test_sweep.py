@@ -8,6 +8,7 @@ message naming the key or value and what is allowed.
 
 import numpy as np
 import pytest
+from setups import SMALL_PLUG, SMALL_STUDY_TOML
 
 from cartilage_fem.cli import main
 from cartilage_fem.errors import InputError
@@ -17,14 +18,7 @@ from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import history_columns
 from cartilage_fem.studies.sweep import case_name, load_sweep, parse_sweep
 
-SWEEP = """\
-[study]
-rates = [120.0]
-indentation_depth = 0.04
-min_steps = 8
-mesh = "plug.msh"
-[damage]
-strain_reference = "reference"
+SWEEP = SMALL_STUDY_TOML + """\
 [sweep]
 "damage.length" = [0.025, 0.1]
 [output]
@@ -34,7 +28,7 @@ log_level = "WARNING"
 
 
 def test_a_two_point_sweep_runs_each_case_as_its_own_study(comm, tmp_path):
-    write_quarter_plug(tmp_path / "plug.msh", None, comm=comm, fine_size=0.4, coarse_size=1.0)
+    write_quarter_plug(tmp_path / "plug.msh", None, comm=comm, **SMALL_PLUG)
     config = tmp_path / "sweep.toml"
     config.write_text(SWEEP)
     assert main(["sweep", str(config)]) == 0

@@ -58,13 +58,21 @@ def load_config(path: str | Path) -> StudyConfig:
             message names it and what is allowed).
     """
     path = Path(path)
+    return parse_config(read_toml(path), base=path.parent)
+
+
+def read_toml(path: Path) -> dict:
+    """A configuration file's tables.
+
+    Raises:
+        InputError: no such file, or not valid TOML (naming the file).
+    """
     try:
-        data = tomllib.loads(path.read_text())
+        return tomllib.loads(path.read_text())
     except FileNotFoundError:
         raise InputError(f"{path}: no such configuration file") from None
     except tomllib.TOMLDecodeError as error:
         raise InputError(f"{path}: not valid TOML ({error})") from None
-    return parse_config(data, base=path.parent)
 
 
 def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:

@@ -409,7 +409,8 @@ TABLE_COLUMNS = (
 )
 
 
-def _cell(value, fmt: str) -> str:
+def format_cell(value, fmt: str) -> str:
+    """value formatted by fmt, blank for None and for a non-finite number."""
     if value is None or (isinstance(value, float) and not math.isfinite(value)):
         return ""
     return fmt.format(value)
@@ -425,7 +426,7 @@ def markdown_table(rows: list[dict]) -> str:
         The table's text.
     """
     lines = ["| " + " | ".join(h for _, h, _ in TABLE_COLUMNS) + " |", "|" + " --- |" * len(TABLE_COLUMNS)]
-    lines += ["| " + " | ".join(_cell(row.get(k), f) for k, _, f in TABLE_COLUMNS) + " |" for row in rows]
+    lines += ["| " + " | ".join(format_cell(row.get(k), f) for k, _, f in TABLE_COLUMNS) + " |" for row in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -493,13 +494,17 @@ def plot_damage_depth(runs, path: str | Path, size=(900, 650)) -> None:
         path: the PNG file.
         size: the image's (width, height) in pixels.
     """
-    curves = []
-    for run in runs:
-        depth = 100 * run.column("depth_of_max_collagen_damage_on_axis")
-        known = np.isfinite(depth)
-        curves.append((rate_label(run), 100 * run.compression[known], depth[known]))
+    curves = [(rate_label(run), *damage_depth_curve(run)) for run in runs]
     line_chart(curves, "compression (%)", "depth of max D_c on the axis (% height)",
                 "Where collagen damage is largest", path, size)
+
+
+def damage_depth_curve(run: RateRun) -> tuple[np.ndarray, np.ndarray]:
+    """Compression (%) and the depth (% of the height) of the largest D_c near the axis, at the
+    steps where a point near the axis is damaged."""
+    depth = 100 * run.column("depth_of_max_collagen_damage_on_axis")
+    known = np.isfinite(depth)
+    return 100 * run.compression[known], depth[known]
 
 
 def rate_label(run: RateRun) -> str:

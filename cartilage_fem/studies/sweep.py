@@ -28,7 +28,6 @@ indentation report's quantities (studies.indentation_report.comparison_table), a
 import csv
 import itertools
 import logging
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -36,11 +35,13 @@ import numpy as np
 
 from cartilage_fem.errors import ConvergenceError, InputError
 from cartilage_fem.io import write_json
-from cartilage_fem.studies.config import StudyConfig, parse_config, resolved
+from cartilage_fem.studies.config import StudyConfig, parse_config, read_toml, resolved
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import (
     comparison_table,
+    damage_depth_curve,
     find_rate_dirs,
+    format_cell,
     line_chart,
     rate_label,
     read_rate,
@@ -87,13 +88,7 @@ def load_sweep(path: str | Path) -> Sweep:
             configuration is not allowed (the message names the key and the value).
     """
     path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except FileNotFoundError:
-        raise InputError(f"{path}: no such configuration file") from None
-    except tomllib.TOMLDecodeError as error:
-        raise InputError(f"{path}: not valid TOML ({error})") from None
-    return parse_sweep(data, base=path.parent)
+    return parse_sweep(read_toml(path), base=path.parent)
 
 
 def parse_sweep(data: dict, base: Path = Path(".")) -> Sweep:
@@ -210,12 +205,6 @@ SWEEP_COLUMNS = (
 )
 
 
-def _text(value, fmt: str = "{}") -> str:
-    if value is None or (isinstance(value, float) and not np.isfinite(value)):
-        return ""
-    return fmt.format(value)
-
-
 def write_sweep_report(sweep: Sweep, rows: list[dict], figures: bool = True) -> None:
     """sweep.md, sweep.csv and (figures) the PNGs of the module docstring, into the sweep's directory."""
     directory = sweep.directory
@@ -224,7 +213,7 @@ def write_sweep_report(sweep: Sweep, rows: list[dict], figures: bool = True) -> 
     headings = list(sweep.keys) + [h for _, h, _ in SWEEP_COLUMNS]
     lines = ["| " + " | ".join(headings) + " |", "|" + " --- |" * len(headings)]
     for row in rows:
-        cells = [_text(row[k]) for k in swept] + [_text(row.get(k), f) for k, _, f in SWEEP_COLUMNS]
+        cells = [format_cell(row[k], "{}") for k in swept] + [format_cell(row.get(k), f) for k, _, f in SWEEP_COLUMNS]
         lines.append("| " + " | ".join(cells) + " |")
     (directory / "sweep.md").write_text("\n".join(lines) + "\n")
     keys = ["case", *swept] + [k for k in (rows[0] if rows else {}) if k not in ("case", *swept)]
@@ -262,9 +251,7 @@ def plot_sweep(sweep: Sweep, rows: list[dict]) -> None:
     for case in sweep.cases:
         for rate_dir in find_rate_dirs(directory / case.name):
             run = read_rate(rate_dir)
-            depth = 100 * run.column("depth_of_max_collagen_damage_on_axis")
-            known = np.isfinite(depth)
-            curves.append((f"{case.name}, {rate_label(run)}", 100 * run.compression[known], depth[known]))
+            curves.append((f"{case.name}, {rate_label(run)}", *damage_depth_curve(run)))
     line_chart(curves, "compression (%)", "depth of max D_c on the axis (% height)",
                "Where collagen damage is largest", directory / "sweep_damage_depth.png")
 
