@@ -8,15 +8,19 @@ averages (DG0).
 
 import csv
 import json
+import logging
 import os
 from pathlib import Path
 
 import basix.ufl
+import numpy as np
 import ufl
 from dolfinx import fem, io, la
 from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
+
+logger = logging.getLogger(__name__)
 
 
 class CellAverage:
@@ -150,13 +154,14 @@ class ScalarHistory:
         columns: the column names, in order.
         comm: the communicator whose rank 0 writes.
         keep_until: (column, value): continue the existing file (a resumed run), keeping its
-            rows up to that value of that column and dropping any written after it.
+            rows up to that value of that column and dropping any written after it. A file
+            written before some of the columns existed keeps its rows, NaN in the new columns.
 
     Attributes:
         rows: the rows so far (dicts), on every rank.
 
     Raises:
-        InputError: with keep_until, a file with other columns (on every rank).
+        InputError: with keep_until, a file with columns not among these (on every rank).
         OSError: with keep_until, no file to continue (on every rank).
     """
 
@@ -210,7 +215,12 @@ class ScalarHistory:
 def _rows_until(path: Path, columns: list[str], column: str, value: float) -> list[dict]:
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
-        if reader.fieldnames != columns:
-            raise InputError(f"{path} has columns {reader.fieldnames}, expected {columns}")
-        rows = [{k: float(v) for k, v in row.items()} for row in reader if row[column] and None not in row.values()]
+        found = reader.fieldnames or []
+        if column not in found or not set(found) <= set(columns):
+            raise InputError(f"{path} has columns {found}, expected {columns}")
+        added = [c for c in columns if c not in found]
+        if added:  # written by a version of the code before these columns
+            logger.info("  %s: NaN in the columns added since it was written (%s)", path, ", ".join(added))
+        rows = [{c: float(row[c]) if c in row else np.nan for c in columns}
+                for row in reader if row[column] and None not in row.values()]
     return [row for row in rows if row[column] <= value * (1 + 1e-12)]
