@@ -62,7 +62,8 @@ LOADS = (bc.Traction, bc.NormalPressure, RigidSphereContact)  # terms of the res
 def _joined(first: NewtonResult, then: NewtonResult) -> NewtonResult:
     """Two Newton solves of one step as one result (iterations summed, the last verdict)."""
     return NewtonResult(then.converged, first.iterations + then.iterations, then.reason,
-                        np.concatenate([first.residuals, then.residuals]), then.limited)
+                        np.concatenate([first.residuals, then.residuals]), then.limited,
+                        first.jacobians + then.jacobians)
 
 
 class PrescribedValue:
@@ -107,6 +108,8 @@ class BiphasicProblem:
         prefix: the PETSc options prefix of this problem.
         jit_options: the kernels' compilation options (default solver.DEFAULT_JIT_OPTIONS, the
             Jacobian's with solver.JACOBIAN_EXTRA_COMPILE_ARGS).
+        jacobian_reuse: None (Newton's method) or the contraction factor of the chord method
+            that reuses Jacobians (solver.NewtonSolver).
 
     Attributes:
         w: the mixed state (u, p) of the current iterate (u in mm, p in MPa).
@@ -134,6 +137,7 @@ class BiphasicProblem:
         petsc_options: dict | None = None,
         prefix: str = "cartilage_",
         jit_options: dict | None = None,
+        jacobian_reuse: float | None = None,
     ):
         if not isinstance(solid, SolidModel):
             raise InputError(f"solid must be a SolidModel, got {type(solid).__name__}")
@@ -204,7 +208,7 @@ class BiphasicProblem:
         self.newton = NewtonSolver(
             self.residual, self.w, self.dirichlet, prefix=prefix,
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
-            split_space=self.W,
+            split_space=self.W, jacobian_reuse=jacobian_reuse,
         )
         self._force_forms = {}  # (boundary as given, component) -> the reaction functional
 

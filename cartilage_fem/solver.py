@@ -82,6 +82,8 @@ class NewtonResult:
         reason: the SNES converged reason (snes_reason_name names it).
         residuals: ``||F||`` at each Newton iterate, starting with the initial guess.
         limited: the step limiter shortened the last Newton step (see FractionToBoundary).
+        jacobians: the Jacobians assembled (and factorised) in the solve; iterations without one
+            reused the last (NewtonSolver's jacobian_reuse).
     """
 
     converged: bool
@@ -89,6 +91,7 @@ class NewtonResult:
     reason: int
     residuals: np.ndarray  # ||F|| at each Newton iterate, starting with the initial guess
     limited: bool = False  # the step limiter shortened the last Newton step (see FractionToBoundary)
+    jacobians: int = 0
 
 
 class FractionToBoundary:
@@ -204,14 +207,32 @@ class NewtonSolver:
         step_limiter: a FractionToBoundary, the SNES line-search pre-check, or None.
         split_space: the mixed u-p space whose splits (MixedSplits) a PCFIELDSPLIT gets, if the
             options make the preconditioner one (block_preconditioner_options); else unused.
+        jacobian_reuse: None for Newton's method; a contraction c in (0, 1) for a chord method
+            that keeps the last Jacobian and its factorisation while they serve: a new one is
+            assembled only when the last iteration reduced ||F|| by less than the factor c, when the
+            Dirichlet rows have changed since, and at the first solve. A solve that fails with an
+            old Jacobian is repeated from its initial guess with Newton's method. The converged
+            state meets the same residual tolerances; only the path to it changes.
 
     Attributes:
         splits: the MixedSplits given to the fieldsplit preconditioner, or None.
+        assembled_jacobians: the Jacobians assembled since construction, in every solve.
+
+    Raises:
+        InputError: jacobian_reuse outside (0, 1).
     """
 
     def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None,
-                 step_limiter: FractionToBoundary | None = None, split_space=None):
+                 step_limiter: FractionToBoundary | None = None, split_space=None,
+                 jacobian_reuse: float | None = None):
+        if jacobian_reuse is not None and not 0.0 < jacobian_reuse < 1.0:
+            raise InputError(f"jacobian_reuse must be a contraction factor in (0, 1) or None, got {jacobian_reuse}")
         self.prefix = prefix
+        self.jacobian_reuse = jacobian_reuse
+        self._jacobian_rows = None  # the Dirichlet rows of the Jacobian in the matrix, None: none there
+        self._reuse_allowed = jacobian_reuse is not None
+        self._jacobians = 0  # assembled in the current solve
+        self.assembled_jacobians = 0
         options = merged_options(prefix, petsc_options)
         if jit_options is None:  # the defaults, the Jacobian's with reassociation
             jit_options = DEFAULT_JIT_OPTIONS
@@ -325,12 +346,34 @@ class NewtonSolver:
 
     def _assemble_jacobian(self, snes, x, J, P):
         """The Jacobian at x with the Dirichlet rows and columns, unless the lifting of the
-        residual at this same x has left it in J already (see _assemble_residual)."""
+        residual at this same x has left it in J already (see _assemble_residual), or the chord
+        method keeps the last one (_keeps_jacobian). A matrix left untouched keeps its
+        factorisation: PETSc factorises again only a matrix whose state has changed."""
         ready, self._jacobian_ready = self._jacobian_ready, False
         if ready and J.handle == self._nonlinear.A.handle:
             if all_ranks(self._w.function_space.mesh.comm, np.array_equal(self._jacobian_x.array_r, x.array_r)):
+                self._count_jacobian()
                 return
+        if self._keeps_jacobian(snes):
+            return
         assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
+        self._count_jacobian()
+
+    def _count_jacobian(self) -> None:
+        self._jacobian_rows = self._constrained_rows()
+        self._jacobians += 1
+        self.assembled_jacobians += 1
+
+    def _keeps_jacobian(self, snes) -> bool:
+        """The chord method's rule (see jacobian_reuse), the same decision on every rank."""
+        if not self._reuse_allowed or self._jacobian_rows is None:
+            return False
+        history = snes.getConvergenceHistory()[0]  # ||F|| up to the current iterate
+        k = snes.getIterationNumber()
+        if k == 0:  # a new solve: the rows may have changed (drainage under the indenter)
+            same = np.array_equal(self._jacobian_rows, self._constrained_rows())
+            return all_ranks(self._w.function_space.mesh.comm, same)
+        return bool(history[k] <= self.jacobian_reuse * history[k - 1])
 
     def _factored(self) -> bool:
         try:
@@ -344,6 +387,25 @@ class NewtonSolver:
         Returns:
             The NewtonResult; converged is False when SNES diverged or the iterate is not finite.
         """
+        if not self._reuse_allowed:
+            return self._solve()
+        initial = self._w.x.array.copy()
+        first = self._solve()
+        if first.converged or first.iterations == first.jacobians:
+            return first
+        logger.debug("Newton with reused Jacobians failed (%s): again with a Jacobian per iteration",
+                     snes_reason_name(first.reason))
+        self._w.x.array[:] = initial
+        self._reuse_allowed = False
+        try:
+            second = self._solve()
+        finally:
+            self._reuse_allowed = True
+        return NewtonResult(second.converged, first.iterations + second.iterations, second.reason,
+                            second.residuals, second.limited, first.jacobians + second.jacobians)
+
+    def _solve(self) -> NewtonResult:
+        self._jacobians = 0
         if self.step_limiter is not None:
             self.step_limiter.last_step = 1.0
         db = PETSc.Options()
@@ -362,4 +424,5 @@ class NewtonSolver:
         finite = np.all(np.isfinite(self._w.x.array))
         converged = reason > 0 and all_ranks(self._w.function_space.mesh.comm, finite)
         limited = self.step_limiter is not None and self.step_limiter.last_step < 1.0
-        return NewtonResult(bool(converged), self.snes.getIterationNumber(), reason, residuals, limited)
+        return NewtonResult(bool(converged), self.snes.getIterationNumber(), reason, residuals, limited,
+                            self._jacobians)

@@ -114,7 +114,7 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
 def resolved(config: StudyConfig) -> dict:
     """The whole configuration with every default filled in (JSON-writable)."""
     first = config.studies[0]
-    study = {k: v for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
+    study = {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
     study.update(rates=[s.rate for s in config.studies], mesh=None if config.mesh is None else str(config.mesh))
     return {"study": study, "material": dataclasses.asdict(first.parameters),
             "damage": {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first.damage).items()},

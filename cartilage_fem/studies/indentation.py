@@ -82,6 +82,9 @@ class IndentationStudy:
             ramp alone), while the tissue relaxes: the steps then grow (up to hold_time /
             min_steps) as the relaxation slows down.
         factorisation_lag: Newton iterations per LU factorisation (linear_solvers.reused_factorisation_options).
+        jacobian_reuse: None for Newton's method, or the contraction factor c in (0, 1) of the
+            chord method that keeps a Jacobian and its factorisation while every iteration
+            reduces the residual by c (solver.NewtonSolver); needs factorisation_lag 1.
         quadrature_degree: of every integral and of the material's quadrature fields
             (problem.Discretisation).
         extrapolate: Newton starts each step from the last two states extrapolated
@@ -116,6 +119,7 @@ class IndentationStudy:
     min_steps: int = 30
     hold_time: float = 0.0
     factorisation_lag: int = 1
+    jacobian_reuse: float | None = None
     quadrature_degree: int = 4
     extrapolate: bool = True
     linear_solver: str = "lu"
@@ -145,6 +149,12 @@ class IndentationStudy:
             raise InputError(f"depth_from must be one of {DEPTH_SOURCES}, got {self.depth_from!r}")
         if self.linear_solver != "lu" and self.factorisation_lag != 1:
             raise InputError("factorisation_lag reuses an LU factorisation: it needs linear_solver 'lu'")
+        if self.jacobian_reuse is not None:
+            if not 0 < self.jacobian_reuse < 1:
+                raise InputError(f"jacobian_reuse must be a contraction factor in (0, 1), got {self.jacobian_reuse}")
+            if self.factorisation_lag != 1:
+                raise InputError("jacobian_reuse and factorisation_lag are two ways to reuse a factorisation: "
+                                 "choose one")
 
     @property
     def ramp_time(self) -> float:
@@ -272,7 +282,8 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag),
                **linear_solver_options(study.linear_solver)}
     problem = BiphasicProblem(domain, material, material.permeability(), loading,
-                              discretisation=discretisation, petsc_options=options)
+                              discretisation=discretisation, petsc_options=options,
+                              jacobian_reuse=study.jacobian_reuse)
     problem.contacts[0].engage(False)  # the indenter arrives after swelling (run_study)
     return IndentationSetup(problem, indenter, supports + [bc.Drained("top")])
 
@@ -355,7 +366,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     summary.update(complete=True, steps=done["steps"] + len(steps),  # summarise
                    total_newton_iterations=recorder.newton_iterations,
                    rejected_newton_iterations=recorder.rejected_newton_iterations,
-                   wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
+                   jacobians=recorder.jacobians, wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
                    resumed_from_t_s=done["t"] if restored else None,
                    **{k: last[k] for k in HISTORY_COLUMNS if not k.endswith("newton_iterations")})
     write_json(summary_file, summary, comm)
@@ -365,7 +376,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
 # Settings that do not change the free-swollen state (the indenter is not there yet)
 LOADING_SETTINGS = ("rate", "indentation_depth", "hold_time", "penalty", "augmentations", "penetration_tolerance",
                     "min_steps",
-                    "factorisation_lag", "extrapolate", "linear_solver")
+                    "factorisation_lag", "jacobian_reuse", "extrapolate", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
 
@@ -492,6 +503,8 @@ class StepRecorder:
             self.xdmf.write(0.0)
         self.newton_iterations = done["newton_iterations"]  # running totals, accepted and rejected
         self.rejected_newton_iterations = done["rejected_newton_iterations"]
+        # Jacobians assembled, accepted and rejected: fewer than the iterations with jacobian_reuse
+        self._jacobians_before = done.get("jacobians", 0) - problem.newton.assembled_jacobians
         self.last = None  # the StepInfo of the last accepted step
         self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.end_time, self.comm)
         points = self.damage.points
@@ -539,12 +552,18 @@ class StepRecorder:
                              f"{info.newton_iterations}{cut}  D_c max {summary['collagen_max_damage']:.3f}  D_m max "
                              f"{summary['matrix_max_damage']:.3f}", info.is_output_time)
 
+    @property
+    def jacobians(self) -> int:
+        """The Jacobians assembled so far in the run (before a restart too)."""
+        return self._jacobians_before + self.problem.newton.assembled_jacobians
+
     def save_checkpoint(self) -> None:
         """A checkpoint of the last accepted step (collective)."""
         info = self.last
         self.checkpoint.save(info.t, info.next_dt, steps=self.done["steps"] + info.step,
                              newton_iterations=self.newton_iterations,
                              rejected_newton_iterations=self.rejected_newton_iterations,
+                             jacobians=self.jacobians,
                              wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
 
     def close(self) -> dict:
