@@ -35,8 +35,13 @@ def reused_factorisation_options(lag: int) -> dict:
         raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {lag}")
     if lag == 1:
         return {}
-    return {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10,
-            "snes_lag_preconditioner": lag}
+    return {**KRYLOV_ON_A_FACTORISATION, "snes_lag_preconditioner": lag}
+
+
+# GMRES on the current Jacobian, preconditioned by an earlier factorisation, to 1e-10: the Newton
+# iterates are those of exact solves (see reused_factorisation_options, NewtonSolver's
+# factorisation_reuse)
+KRYLOV_ON_A_FACTORISATION = {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10}
 
 
 LINEAR_SOLVERS = ("lu", "fieldsplit")

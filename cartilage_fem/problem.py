@@ -110,6 +110,8 @@ class BiphasicProblem:
             Jacobian's with solver.JACOBIAN_EXTRA_COMPILE_ARGS).
         jacobian_reuse: None (Newton's method) or the contraction factor of the chord method
             that reuses Jacobians (solver.NewtonSolver).
+        factorisation_reuse: None, or the most Krylov iterations a reused factorisation may
+            take before the next Jacobian is factorised (solver.NewtonSolver).
 
     Attributes:
         w: the mixed state (u, p) of the current iterate (u in mm, p in MPa).
@@ -138,6 +140,7 @@ class BiphasicProblem:
         prefix: str = "cartilage_",
         jit_options: dict | None = None,
         jacobian_reuse: float | None = None,
+        factorisation_reuse: int | None = None,
     ):
         if not isinstance(solid, SolidModel):
             raise InputError(f"solid must be a SolidModel, got {type(solid).__name__}")
@@ -208,7 +211,7 @@ class BiphasicProblem:
         self.newton = NewtonSolver(
             self.residual, self.w, self.dirichlet, prefix=prefix,
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
-            split_space=self.W, jacobian_reuse=jacobian_reuse,
+            split_space=self.W, jacobian_reuse=jacobian_reuse, factorisation_reuse=factorisation_reuse,
         )
         self._force_forms = {}  # (boundary as given, component) -> the reaction functional
 

@@ -1,26 +1,46 @@
-"""PETSc log stages around the phases of a run, so that PETSc's `-log_view` says where time goes.
+"""The phases of a run: wall time per phase, and PETSc log stages so that `-log_view` says where
+time goes inside them.
 
-With `-log_view` (e.g. `PETSC_OPTIONS="-log_view :profile.txt"` in the environment of a demo)
-PETSc prints its events (assembly, factorisation, solves, ...) per stage: free swelling, Newton
-(residual and Jacobian assembly, the linear solves), the damage update (with the non-local average
-as a stage of its own), the commit of internal variables and what is recorded after each step
-(history, output, checkpoints). Without it the stages cost a push and a pop.
+Phases: free swelling, Newton (with the Jacobian and residual assemblies as phases of their own,
+the rest being the linear solves), the damage update (with the non-local average), the commit of
+internal variables and what is recorded after each step (history, output, checkpoints). With
+`-log_view` (e.g. `PETSC_OPTIONS="-log_view :profile.txt"` in the environment of a demo) PETSc
+prints its events (assembly, factorisation, solves, ...) per stage. Without it a phase costs a
+push, a pop and two clock readings.
 """
 
+import resource
+import time
+from collections import defaultdict
 from contextlib import contextmanager
 
+from mpi4py import MPI
 from petsc4py import PETSc
 
 _stages: dict[str, PETSc.Log.Stage] = {}
+_seconds: dict[str, float] = defaultdict(float)
 
 
 @contextmanager
 def stage(name: str):
-    """Run the body as the PETSc log stage `name` (created on first use; stages may nest)."""
+    """Run the body as the phase and PETSc log stage `name` (created on first use; phases may
+    nest, and a phase's time includes those nested in it)."""
     if name not in _stages:
         _stages[name] = PETSc.Log.Stage(name)
+    start = time.perf_counter()
     _stages[name].push()
     try:
         yield
     finally:
         _stages[name].pop()
+        _seconds[name] += time.perf_counter() - start
+
+
+def phase_seconds() -> dict[str, float]:
+    """The wall time spent in each phase so far by this process (s), by name."""
+    return dict(_seconds)
+
+
+def peak_memory_mb(comm) -> float:
+    """The largest peak resident memory of the ranks' processes so far (MB; collective)."""
+    return comm.allreduce(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, op=MPI.MAX)

@@ -18,6 +18,7 @@ from petsc4py import PETSc
 from cartilage_fem.errors import InputError
 from cartilage_fem.linear_solvers import MixedSplits
 from cartilage_fem.parallel import all_ranks
+from cartilage_fem.profiling import stage
 
 logger = logging.getLogger(__name__)
 
@@ -224,13 +225,19 @@ class NewtonSolver:
 
     def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None,
                  step_limiter: FractionToBoundary | None = None, split_space=None,
-                 jacobian_reuse: float | None = None):
+                 jacobian_reuse: float | None = None, factorisation_reuse: int | None = None):
         if jacobian_reuse is not None and not 0.0 < jacobian_reuse < 1.0:
             raise InputError(f"jacobian_reuse must be a contraction factor in (0, 1) or None, got {jacobian_reuse}")
+        if factorisation_reuse is not None and factorisation_reuse < 1:
+            raise InputError(f"factorisation_reuse must be >= 1 Krylov iteration, got {factorisation_reuse}")
+        if jacobian_reuse is not None and factorisation_reuse is not None:
+            raise InputError("jacobian_reuse and factorisation_reuse are two ways to reuse a factorisation: choose one")
+        self.factorisation_reuse = factorisation_reuse
+        self.factorisations = 0  # preconditioner set-ups asked for by factorisation_reuse
         self.prefix = prefix
         self.jacobian_reuse = jacobian_reuse
         self._jacobian_rows = None  # the Dirichlet rows of the Jacobian in the matrix, None: none there
-        self._reuse_allowed = jacobian_reuse is not None
+        self._reuse_allowed = jacobian_reuse is not None or factorisation_reuse is not None
         self._jacobians = 0  # assembled in the current solve
         self.assembled_jacobians = 0
         options = merged_options(prefix, petsc_options)
@@ -274,7 +281,10 @@ class NewtonSolver:
                          *(s.getSize() for s in self.splits.index_sets))
         self.snes.setConvergenceHistory(reset=True)
         self.snes.setFunction(self._assemble_residual, self._nonlinear.b)
-        self.snes.setJacobian(self._assemble_jacobian, self._nonlinear.A)
+        # factorisation_reuse: the preconditioner factorises its own copy of the Jacobian, which
+        # changes only when a new factorisation is due (PETSc factorises a matrix that changed)
+        self._preconditioner_matrix = None if factorisation_reuse is None else self._nonlinear.A.duplicate()
+        self.snes.setJacobian(self._assemble_jacobian, self._nonlinear.A, self._preconditioner_matrix)
         # The lifting assembles the Jacobian at its iterate (see _assemble_residual); zeroing the
         # Dirichlet rows and columns then must keep the sparsity the factorisation was analysed for.
         self._nonlinear.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
@@ -311,7 +321,12 @@ class NewtonSolver:
         matrix, applied to g - x for the lifting and then given the Dirichlet rows and columns
         (the matrix of assemble_jacobian, entry for entry), and _assemble_jacobian does not
         assemble it again. Once the iterate carries the values (after a full Newton step) the
-        lifting is zero and skipped."""
+        lifting is zero and skipped. (The phase "residual assembly" includes that Jacobian.)"""
+        with stage("residual assembly"):
+            self._assemble_lifted_residual(x, b)
+
+    def _assemble_lifted_residual(self, x, b):
+        """The body of _assemble_residual."""
         x.ghostUpdate(addv=PETSc.InsertMode.INSERT, mode=PETSc.ScatterMode.FORWARD)
         assign(x, self._w)
         lifted = not self._satisfies_dirichlet()
@@ -353,11 +368,30 @@ class NewtonSolver:
         if ready and J.handle == self._nonlinear.A.handle:
             if all_ranks(self._w.function_space.mesh.comm, np.array_equal(self._jacobian_x.array_r, x.array_r)):
                 self._count_jacobian()
+                self._choose_factorisation(snes, x)
                 return
         if self._keeps_jacobian(snes):
             return
-        assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
+        with stage("Jacobian assembly"):
+            assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
         self._count_jacobian()
+        self._choose_factorisation(snes, x)
+
+    def _choose_factorisation(self, snes, x) -> None:
+        """factorisation_reuse's rule: factorise this Jacobian only if the last Krylov solve
+        (preconditioned by the last factorisation) took more than factorisation_reuse
+        iterations or failed, or there is none yet; else precondition with the last one."""
+        if self.factorisation_reuse is None:
+            return
+        ksp, P = snes.getKSP(), self._preconditioner_matrix
+        if not P.assembled:  # the first: P gets the Jacobian's entries and pattern (values are copied later)
+            assemble_jacobian(snes, x, P, None, self._w, self._nonlinear.J, None, self._bcs)
+        elif (not self._reuse_allowed or ksp.getIterationNumber() > self.factorisation_reuse
+              or ksp.getConvergedReason() < 0):
+            self._nonlinear.A.copy(P, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
+        else:
+            return
+        self.factorisations += 1
 
     def _count_jacobian(self) -> None:
         self._jacobian_rows = self._constrained_rows()
@@ -366,7 +400,7 @@ class NewtonSolver:
 
     def _keeps_jacobian(self, snes) -> bool:
         """The chord method's rule (see jacobian_reuse), the same decision on every rank."""
-        if not self._reuse_allowed or self._jacobian_rows is None:
+        if self.jacobian_reuse is None or not self._reuse_allowed or self._jacobian_rows is None:
             return False
         history = snes.getConvergenceHistory()[0]  # ||F|| up to the current iterate
         k = snes.getIterationNumber()

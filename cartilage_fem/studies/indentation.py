@@ -18,6 +18,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
+from mpi4py import MPI
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
@@ -28,7 +29,8 @@ from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
 from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
-from cartilage_fem.linear_solvers import linear_solver_options, reused_factorisation_options
+from cartilage_fem.linear_solvers import (KRYLOV_ON_A_FACTORISATION, linear_solver_options,
+                                          reused_factorisation_options)
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
 from cartilage_fem.materials.damage import Damage, DamageParameters
 from cartilage_fem.materials.fibres import FibreNetwork
@@ -36,6 +38,7 @@ from cartilage_fem.materials.frpves import FRPVESMaterial
 from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem, Discretisation
+from cartilage_fem.profiling import peak_memory_mb, phase_seconds
 from cartilage_fem.progress import RunProgress
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
@@ -120,6 +123,7 @@ class IndentationStudy:
     hold_time: float = 0.0
     factorisation_lag: int = 1
     jacobian_reuse: float | None = None
+    factorisation_reuse: int | None = None
     quadrature_degree: int = 4
     extrapolate: bool = True
     linear_solver: str = "lu"
@@ -281,9 +285,11 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     # J = n_s0 are still shortened by the problem's step limiter, and a failed step is cut back.
     options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag),
                **linear_solver_options(study.linear_solver)}
+    if study.factorisation_reuse is not None:
+        options.update(KRYLOV_ON_A_FACTORISATION)
     problem = BiphasicProblem(domain, material, material.permeability(), loading,
                               discretisation=discretisation, petsc_options=options,
-                              jacobian_reuse=study.jacobian_reuse)
+                              jacobian_reuse=study.jacobian_reuse, factorisation_reuse=study.factorisation_reuse)
     problem.contacts[0].engage(False)  # the indenter arrives after swelling (run_study)
     return IndentationSetup(problem, indenter, supports + [bc.Drained("top")])
 
@@ -323,7 +329,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     checkpoint_dir = out / "checkpoint"
     if resume:  # before the set-up and the swelling, which take minutes on the finer plugs
         refuse_unresumable(checkpoint_dir, comm, [out / "history.csv", out / "solution.xdmf"])
-    start = time.perf_counter()
+    start, phases_before = time.perf_counter(), phase_seconds()
 
     setup = build(study, comm, domain)  # build
     problem = setup.problem
@@ -346,6 +352,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
         out.mkdir(parents=True, exist_ok=True)
     summary = {"study": asdict(study), "output_times_s": study.output_times, "indenter_touch_z_mm": touch[2],
                "damaged_threshold": study.damage.damaged_threshold, "ranks": comm.size,
+               "dofs": problem.W.dofmap.index_map.size_global * problem.W.dofmap.index_map_bs,
                "swelling": swelling["summary"], "complete": False}
     write_json(summary_file, summary, comm)
 
@@ -366,17 +373,24 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     summary.update(complete=True, steps=done["steps"] + len(steps),  # summarise
                    total_newton_iterations=recorder.newton_iterations,
                    rejected_newton_iterations=recorder.rejected_newton_iterations,
-                   jacobians=recorder.jacobians, wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
+                   jacobians=recorder.jacobians, factorisations=recorder.factorisations, wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
                    resumed_from_t_s=done["t"] if restored else None,
+                   phase_seconds=_phases_since(phases_before, comm), peak_memory_mb=peak_memory_mb(comm),
                    **{k: last[k] for k in HISTORY_COLUMNS if not k.endswith("newton_iterations")})
     write_json(summary_file, summary, comm)
     return summary
 
 
+def _phases_since(before: dict, comm) -> dict:
+    """The wall time of each phase (profiling.stage) since `before`, the slowest rank's (s)."""
+    now = phase_seconds()
+    return {name: comm.allreduce(seconds - before.get(name, 0.0), op=MPI.MAX) for name, seconds in sorted(now.items())}
+
+
 # Settings that do not change the free-swollen state (the indenter is not there yet)
 LOADING_SETTINGS = ("rate", "indentation_depth", "hold_time", "penalty", "augmentations", "penetration_tolerance",
                     "min_steps",
-                    "factorisation_lag", "jacobian_reuse", "extrapolate", "linear_solver")
+                    "factorisation_lag", "jacobian_reuse", "factorisation_reuse", "extrapolate", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
 
@@ -505,6 +519,7 @@ class StepRecorder:
         self.rejected_newton_iterations = done["rejected_newton_iterations"]
         # Jacobians assembled, accepted and rejected: fewer than the iterations with jacobian_reuse
         self._jacobians_before = done.get("jacobians", 0) - problem.newton.assembled_jacobians
+        self._factorisations_before = done.get("factorisations", 0) - problem.newton.factorisations
         self.last = None  # the StepInfo of the last accepted step
         self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.end_time, self.comm)
         points = self.damage.points
@@ -557,13 +572,20 @@ class StepRecorder:
         """The Jacobians assembled so far in the run (before a restart too)."""
         return self._jacobians_before + self.problem.newton.assembled_jacobians
 
+    @property
+    def factorisations(self) -> int | None:
+        """With factorisation_reuse, the factorisations so far in the run (before a restart too)."""
+        if self.study.factorisation_reuse is None:
+            return None
+        return self._factorisations_before + self.problem.newton.factorisations
+
     def save_checkpoint(self) -> None:
         """A checkpoint of the last accepted step (collective)."""
         info = self.last
         self.checkpoint.save(info.t, info.next_dt, steps=self.done["steps"] + info.step,
                              newton_iterations=self.newton_iterations,
                              rejected_newton_iterations=self.rejected_newton_iterations,
-                             jacobians=self.jacobians,
+                             jacobians=self.jacobians, factorisations=self.factorisations or 0,
                              wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
 
     def close(self) -> dict:
