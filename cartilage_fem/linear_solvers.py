@@ -1,6 +1,7 @@
-"""The linear solves inside Newton: plain LU (MUMPS, the default), an LU reused over several
-Newton iterations, or FGMRES with a Schur-complement block preconditioner for the u-p saddle
-point (PCFIELDSPLIT; GAMG on the displacement block with its rigid-body modes). Each is a set of
+"""The linear solves inside Newton: plain LU (MUMPS, the default), GMRES on an LU reused over
+several Newton iterations (KRYLOV_ON_A_FACTORISATION), or FGMRES with a Schur-complement block
+preconditioner for the u-p saddle point (PCFIELDSPLIT; GAMG on the displacement block with its
+rigid-body modes). Each is a set of
 PETSc options that solver.NewtonSolver merges with its defaults; MixedSplits gives the block
 preconditioner its index sets.
 """
@@ -13,34 +14,10 @@ from cartilage_fem.errors import InputError
 from cartilage_fem.parallel import global_sum
 
 
-def reused_factorisation_options(lag: int) -> dict:
-    """PETSc options that factorise the Jacobian only every lag-th Newton iteration.
-
-    Factorise every lag-th Newton iteration (and at the first of each solve) and solve in between
-    with GMRES preconditioned by the last factorisation, to 1e-10: within a step the Jacobian
-    changes little, so a few Krylov iterations replace a new LU. The Newton iterates are those of
-    exact solves to that tolerance. Meant for where the factorisation dominates (on the 10k plug
-    2.9 s against 1.1 s for the Jacobian assembly); lag 1 is plain LU.
-
-    Args:
-        lag: Newton iterations per LU factorisation, >= 1.
-
-    Returns:
-        The options to add to petsc_options (none for lag 1).
-
-    Raises:
-        InputError: lag < 1.
-    """
-    if lag < 1:
-        raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {lag}")
-    if lag == 1:
-        return {}
-    return {**KRYLOV_ON_A_FACTORISATION, "snes_lag_preconditioner": lag}
-
-
-# GMRES on the current Jacobian, preconditioned by an earlier factorisation, to 1e-10: the Newton
-# iterates are those of exact solves (see reused_factorisation_options, NewtonSolver's
-# factorisation_reuse)
+# GMRES on the current Jacobian, preconditioned by an earlier LU factorisation (NewtonSolver's
+# factorisation_lag and factorisation_reuse), to 1e-10: within a step the Jacobian changes
+# little, so a few Krylov iterations replace a new LU, and the Newton iterates are those of exact
+# solves to that tolerance.
 KRYLOV_ON_A_FACTORISATION = {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10}
 
 

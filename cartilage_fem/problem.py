@@ -108,10 +108,8 @@ class BiphasicProblem:
         prefix: the PETSc options prefix of this problem.
         jit_options: the kernels' compilation options (default solver.DEFAULT_JIT_OPTIONS, the
             Jacobian's with solver.JACOBIAN_EXTRA_COMPILE_ARGS).
-        jacobian_reuse: None (Newton's method) or the contraction factor of the chord method
-            that reuses Jacobians (solver.NewtonSolver).
-        factorisation_reuse: None, or the most Krylov iterations a reused factorisation may
-            take before the next Jacobian is factorised (solver.NewtonSolver).
+        factorisation_lag, factorisation_reuse: when Newton factorises a new Jacobian
+            (solver.NewtonSolver; by default every one).
 
     Attributes:
         w: the mixed state (u, p) of the current iterate (u in mm, p in MPa).
@@ -139,7 +137,7 @@ class BiphasicProblem:
         petsc_options: dict | None = None,
         prefix: str = "cartilage_",
         jit_options: dict | None = None,
-        jacobian_reuse: float | None = None,
+        factorisation_lag: int = 1,
         factorisation_reuse: int | None = None,
     ):
         if not isinstance(solid, SolidModel):
@@ -211,7 +209,8 @@ class BiphasicProblem:
         self.newton = NewtonSolver(
             self.residual, self.w, self.dirichlet, prefix=prefix,
             petsc_options=petsc_options, jit_options=jit_options, step_limiter=limiter,
-            split_space=self.W, jacobian_reuse=jacobian_reuse, factorisation_reuse=factorisation_reuse,
+            split_space=self.W, factorisation_lag=factorisation_lag,
+            factorisation_reuse=factorisation_reuse,
         )
         self._force_forms = {}  # (boundary as given, component) -> the reaction functional
 

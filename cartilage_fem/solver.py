@@ -16,7 +16,7 @@ from dolfinx.fem.petsc import NonlinearProblem, assemble_jacobian, assemble_matr
 from petsc4py import PETSc
 
 from cartilage_fem.errors import InputError
-from cartilage_fem.linear_solvers import MixedSplits
+from cartilage_fem.linear_solvers import KRYLOV_ON_A_FACTORISATION, MixedSplits
 from cartilage_fem.parallel import all_ranks
 from cartilage_fem.profiling import stage
 
@@ -83,8 +83,7 @@ class NewtonResult:
         reason: the SNES converged reason (snes_reason_name names it).
         residuals: ``||F||`` at each Newton iterate, starting with the initial guess.
         limited: the step limiter shortened the last Newton step (see FractionToBoundary).
-        jacobians: the Jacobians assembled (and factorised) in the solve; iterations without one
-            reused the last (NewtonSolver's jacobian_reuse).
+        jacobians: the Jacobians assembled in the solve.
     """
 
     converged: bool
@@ -208,39 +207,43 @@ class NewtonSolver:
         step_limiter: a FractionToBoundary, the SNES line-search pre-check, or None.
         split_space: the mixed u-p space whose splits (MixedSplits) a PCFIELDSPLIT gets, if the
             options make the preconditioner one (block_preconditioner_options); else unused.
-        jacobian_reuse: None for Newton's method; a contraction c in (0, 1) for a chord method
-            that keeps the last Jacobian and its factorisation while they serve: a new one is
-            assembled only when the last iteration reduced ||F|| by less than the factor c, when the
-            Dirichlet rows have changed since, and at the first solve. A solve that fails with an
-            old Jacobian is repeated from its initial guess with Newton's method. The converged
-            state meets the same residual tolerances; only the path to it changes.
+        factorisation_lag, factorisation_reuse: when to factorise a new Jacobian. By default
+            (1, None) every one; else GMRES solves each Newton system to 1e-10
+            (linear_solvers.KRYLOV_ON_A_FACTORISATION, under the options given), preconditioned
+            by the last LU factorisation, and a new one is made at the first iteration of each
+            solve and every factorisation_lag-th after it (lag > 1), or, with factorisation_reuse
+            = m, only after a GMRES solve that took more than m iterations or failed: one
+            factorisation then serves several solves and steps. Either way the Newton iterates
+            are those of exact solves, and a solve that fails after reusing a factorisation is
+            repeated from its initial guess with a new one at every iteration.
 
     Attributes:
         splits: the MixedSplits given to the fieldsplit preconditioner, or None.
         assembled_jacobians: the Jacobians assembled since construction, in every solve.
 
     Raises:
-        InputError: jacobian_reuse outside (0, 1).
+        InputError: factorisation_lag < 1, factorisation_reuse < 1, or both set.
     """
 
     def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None,
                  step_limiter: FractionToBoundary | None = None, split_space=None,
-                 jacobian_reuse: float | None = None, factorisation_reuse: int | None = None):
-        if jacobian_reuse is not None and not 0.0 < jacobian_reuse < 1.0:
-            raise InputError(f"jacobian_reuse must be a contraction factor in (0, 1) or None, got {jacobian_reuse}")
+                 factorisation_lag: int = 1, factorisation_reuse: int | None = None):
+        if factorisation_lag < 1:
+            raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {factorisation_lag}")
         if factorisation_reuse is not None and factorisation_reuse < 1:
             raise InputError(f"factorisation_reuse must be >= 1 Krylov iteration, got {factorisation_reuse}")
-        if jacobian_reuse is not None and factorisation_reuse is not None:
-            raise InputError("jacobian_reuse and factorisation_reuse are two ways to reuse a factorisation: choose one")
-        self.factorisation_reuse = factorisation_reuse
-        self.factorisations = 0  # preconditioner set-ups asked for by factorisation_reuse
+        if factorisation_lag > 1 and factorisation_reuse is not None:
+            raise InputError("factorisation_lag and factorisation_reuse are two rules for when to factorise: "
+                             "choose one")
+        self.factorisation_lag, self.factorisation_reuse = factorisation_lag, factorisation_reuse
+        reuses = factorisation_lag > 1 or factorisation_reuse is not None
+        self.factorisations = 0  # of the preconditioner's matrix, when factorisations are reused
         self.prefix = prefix
-        self.jacobian_reuse = jacobian_reuse
-        self._jacobian_rows = None  # the Dirichlet rows of the Jacobian in the matrix, None: none there
-        self._reuse_allowed = jacobian_reuse is not None or factorisation_reuse is not None
-        self._jacobians = 0  # assembled in the current solve
+        self._reuse_allowed = reuses  # False while a failed solve is repeated
+        self._jacobians, self._reused = 0, False  # in the current solve (see _solve)
         self.assembled_jacobians = 0
-        options = merged_options(prefix, petsc_options)
+        options = merged_options(prefix, {**KRYLOV_ON_A_FACTORISATION, **(petsc_options or {})} if reuses
+                                 else petsc_options)
         if jit_options is None:  # the defaults, the Jacobian's with reassociation
             jit_options = DEFAULT_JIT_OPTIONS
             jacobian_jit_options = {**jit_options, "cffi_extra_compile_args": [
@@ -281,9 +284,9 @@ class NewtonSolver:
                          *(s.getSize() for s in self.splits.index_sets))
         self.snes.setConvergenceHistory(reset=True)
         self.snes.setFunction(self._assemble_residual, self._nonlinear.b)
-        # factorisation_reuse: the preconditioner factorises its own copy of the Jacobian, which
+        # A reused factorisation: the preconditioner factorises its own copy of the Jacobian, which
         # changes only when a new factorisation is due (PETSc factorises a matrix that changed)
-        self._preconditioner_matrix = None if factorisation_reuse is None else self._nonlinear.A.duplicate()
+        self._preconditioner_matrix = self._nonlinear.A.duplicate() if reuses else None
         self.snes.setJacobian(self._assemble_jacobian, self._nonlinear.A, self._preconditioner_matrix)
         # The lifting assembles the Jacobian at its iterate (see _assemble_residual); zeroing the
         # Dirichlet rows and columns then must keep the sparsity the factorisation was analysed for.
@@ -361,53 +364,41 @@ class NewtonSolver:
 
     def _assemble_jacobian(self, snes, x, J, P):
         """The Jacobian at x with the Dirichlet rows and columns, unless the lifting of the
-        residual at this same x has left it in J already (see _assemble_residual), or the chord
-        method keeps the last one (_keeps_jacobian). A matrix left untouched keeps its
-        factorisation: PETSc factorises again only a matrix whose state has changed."""
+        residual at this same x has left it in J already (see _assemble_residual)."""
         ready, self._jacobian_ready = self._jacobian_ready, False
         if ready and J.handle == self._nonlinear.A.handle:
             if all_ranks(self._w.function_space.mesh.comm, np.array_equal(self._jacobian_x.array_r, x.array_r)):
                 self._count_jacobian()
                 self._choose_factorisation(snes, x)
                 return
-        if self._keeps_jacobian(snes):
-            return
         with stage("Jacobian assembly"):
             assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
         self._count_jacobian()
         self._choose_factorisation(snes, x)
 
     def _choose_factorisation(self, snes, x) -> None:
-        """factorisation_reuse's rule: factorise this Jacobian only if the last Krylov solve
-        (preconditioned by the last factorisation) took more than factorisation_reuse
-        iterations or failed, or there is none yet; else precondition with the last one."""
-        if self.factorisation_reuse is None:
+        """Factorise this Jacobian (copy it into the preconditioner's matrix), or precondition
+        with the last factorisation: the rule of factorisation_lag or factorisation_reuse."""
+        P = self._preconditioner_matrix
+        if P is None:
             return
-        ksp, P = snes.getKSP(), self._preconditioner_matrix
+        ksp, k = snes.getKSP(), snes.getIterationNumber()
+        if self.factorisation_reuse is None:
+            due = k % self.factorisation_lag == 0
+        else:
+            due = ksp.getIterationNumber() > self.factorisation_reuse or ksp.getConvergedReason() < 0
         if not P.assembled:  # the first: P gets the Jacobian's entries and pattern (values are copied later)
             assemble_jacobian(snes, x, P, None, self._w, self._nonlinear.J, None, self._bcs)
-        elif (not self._reuse_allowed or ksp.getIterationNumber() > self.factorisation_reuse
-              or ksp.getConvergedReason() < 0):
+        elif due or not self._reuse_allowed:
             self._nonlinear.A.copy(P, structure=PETSc.Mat.Structure.SAME_NONZERO_PATTERN)
         else:
+            self._reused = True
             return
         self.factorisations += 1
 
     def _count_jacobian(self) -> None:
-        self._jacobian_rows = self._constrained_rows()
         self._jacobians += 1
         self.assembled_jacobians += 1
-
-    def _keeps_jacobian(self, snes) -> bool:
-        """The chord method's rule (see jacobian_reuse), the same decision on every rank."""
-        if self.jacobian_reuse is None or not self._reuse_allowed or self._jacobian_rows is None:
-            return False
-        history = snes.getConvergenceHistory()[0]  # ||F|| up to the current iterate
-        k = snes.getIterationNumber()
-        if k == 0:  # a new solve: the rows may have changed (drainage under the indenter)
-            same = np.array_equal(self._jacobian_rows, self._constrained_rows())
-            return all_ranks(self._w.function_space.mesh.comm, same)
-        return bool(history[k] <= self.jacobian_reuse * history[k - 1])
 
     def _factored(self) -> bool:
         try:
@@ -425,9 +416,9 @@ class NewtonSolver:
             return self._solve()
         initial = self._w.x.array.copy()
         first = self._solve()
-        if first.converged or first.iterations == first.jacobians:
+        if first.converged or not self._reused:
             return first
-        logger.debug("Newton with reused Jacobians failed (%s): again with a Jacobian per iteration",
+        logger.debug("Newton with reused factorisations failed (%s): again with one per iteration",
                      snes_reason_name(first.reason))
         self._w.x.array[:] = initial
         self._reuse_allowed = False
@@ -439,7 +430,7 @@ class NewtonSolver:
                             second.residuals, second.limited, first.jacobians + second.jacobians)
 
     def _solve(self) -> NewtonResult:
-        self._jacobians = 0
+        self._jacobians, self._reused = 0, False  # _reused: an iteration kept an old factorisation
         if self.step_limiter is not None:
             self.step_limiter.last_step = 1.0
         db = PETSc.Options()

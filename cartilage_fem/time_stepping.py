@@ -119,13 +119,6 @@ def _output_schedule(t_end: float, output_times: Sequence[float]) -> list[float]
     return times
 
 
-def _easy(result, stepping: TimeStepping) -> bool:
-    """A solve that says the step could have been longer: few Newton iterations, or a chord
-    method's (NewtonSolver jacobian_reuse) that needed at most one new Jacobian."""
-    return result.iterations <= stepping.easy_iterations or (
-        result.jacobians < result.iterations and result.jacobians <= 1)
-
-
 def run(
     problem,
     t_end: float,
@@ -210,7 +203,7 @@ def run(
             schedule.pop(0)
         # After a cut-back continue from the step that worked; grow only after easy steps.
         dt = dt_step if cutbacks else dt
-        if _easy(result, stepping) and not cutbacks:
+        if result.iterations <= stepping.easy_iterations and not cutbacks:
             dt = dt * stepping.growth
         dt = min(dt, on_step_grid(problem.next_step_limit(dt_step), dt_step))
         info = StepInfo(step, t, dt_step, result.iterations, cutbacks, hits,

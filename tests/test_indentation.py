@@ -45,6 +45,13 @@ def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_pat
     assert rows["t_s"].size == summary["steps"]
     assert rows["t_s"][-1] == pytest.approx(study.ramp_time)
     assert (tmp_path / "solution.xdmf").exists() and (tmp_path / "checkpoint" / "meta.json").exists()
+    # what the run cost: Newton's method assembles a Jacobian per iteration (none rejected here),
+    # and the assemblies are phases inside Newton's
+    assert summary["jacobians"] == summary["total_newton_iterations"] + summary["rejected_newton_iterations"]
+    phases = summary["phase_seconds"]
+    assert phases["free swelling"] > 0
+    assert 0 < phases["Jacobian assembly"] + phases["residual assembly"] < phases["Newton"] < summary["wall_time_s"]
+    assert summary["dofs"] == 8494 and summary["peak_memory_mb"] > 100
 
 
 @pytest.mark.parametrize("change, message", [
@@ -100,11 +107,12 @@ def test_coarse_indentation_is_independent_of_the_number_of_ranks():
 
 
 def test_a_reused_factorisation_gives_the_same_run(comm, tmp_path, monkeypatch):
-    # Reference: the same run with a new LU factorisation at every Newton iteration. In between
-    # factorisations GMRES solves to 1e-10 relative, so the Newton iterates (and the step
-    # sequence) are those of exact solves: results agree to the Newton tolerance (1e-7 asserted).
-    # That the lag is in force shows in the linear iterations: one per Newton iteration with a
-    # fresh LU, more where GMRES works with an old one.
+    # Reference: the same run with a new LU factorisation at every Newton iteration. With a lag
+    # of 3, or a factorisation kept while GMRES takes at most 20 iterations, GMRES solves to 1e-10
+    # relative, so the Newton iterates (and the step sequence) are those of exact solves: results
+    # agree to the Newton tolerance (1e-7 asserted). That the reuse is in force shows in the
+    # linear iterations (one per Newton iteration with a fresh LU, more where GMRES works with an
+    # old one) and in the factorisations counted.
     small = IndentationStudy(rate=120.0, indentation_depth=0.04, min_steps=8, damage=EARLY_DAMAGE)
     counts = {"newton": 0, "linear": 0}
     solve = NewtonSolver.solve
@@ -116,20 +124,25 @@ def test_a_reused_factorisation_gives_the_same_run(comm, tmp_path, monkeypatch):
         return result
 
     monkeypatch.setattr(NewtonSolver, "solve", counting_solve)
+    variants = {"every": {}, "lag 3": {"factorisation_lag": 3}, "reuse 20": {"factorisation_reuse": 20}}
     runs, linear = {}, {}
-    for lag in (1, 3):
+    for name, change in variants.items():
         counts.update(newton=0, linear=0)
-        runs[lag] = run_study(dataclasses.replace(small, factorisation_lag=lag), tmp_path / str(lag), comm,
-                              domain=quarter_plug(comm, None, fine_size=0.4, coarse_size=1.0))
-        linear[lag] = dict(counts)
-    assert linear[1]["linear"] == linear[1]["newton"]
-    assert linear[3]["linear"] > linear[3]["newton"]
-    every, reused = history_columns(tmp_path / "1"), history_columns(tmp_path / "3")
-    assert runs[3]["steps"] == runs[1]["steps"]
-    assert runs[1]["collagen_max_damage"] > 0
-    for key in ("t_s", "force_N", "contact_radius_mm", "collagen_max_damage", "matrix_max_damage"):
-        np.testing.assert_allclose(reused[key], every[key], rtol=1e-7, atol=1e-10 * np.abs(every[key]).max(),
-                                   err_msg=key)
+        runs[name] = run_study(dataclasses.replace(small, **change), tmp_path / name, comm,
+                               domain=quarter_plug(comm, None, fine_size=0.4, coarse_size=1.0))
+        linear[name] = dict(counts)
+    assert linear["every"]["linear"] == linear["every"]["newton"]
+    assert runs["every"]["factorisations"] is None and runs["every"]["collagen_max_damage"] > 0
+    every = history_columns(tmp_path / "every")
+    for name in ("lag 3", "reuse 20"):
+        assert linear[name]["linear"] > linear[name]["newton"], name
+        assert runs[name]["steps"] == runs["every"]["steps"]
+        assert 0 < runs[name]["factorisations"] < runs[name]["jacobians"], name
+        reused = history_columns(tmp_path / name)
+        for key in ("t_s", "force_N", "contact_radius_mm", "collagen_max_damage", "matrix_max_damage"):
+            np.testing.assert_allclose(reused[key], every[key], rtol=1e-7, atol=1e-10 * np.abs(every[key]).max(),
+                                       err_msg=f"{name}: {key}")
+    print({name: (run["jacobians"], run["factorisations"]) for name, run in runs.items()})
 
 
 def test_a_factorisation_lag_below_one_is_refused():

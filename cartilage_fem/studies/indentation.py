@@ -29,8 +29,7 @@ from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
 from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
-from cartilage_fem.linear_solvers import (KRYLOV_ON_A_FACTORISATION, linear_solver_options,
-                                          reused_factorisation_options)
+from cartilage_fem.linear_solvers import linear_solver_options
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
 from cartilage_fem.materials.damage import Damage, DamageParameters
 from cartilage_fem.materials.fibres import FibreNetwork
@@ -84,10 +83,11 @@ class IndentationStudy:
         hold_time: after the ramp the indenter holds its depth this long (s; 0: the paper's
             ramp alone), while the tissue relaxes: the steps then grow (up to hold_time /
             min_steps) as the relaxation slows down.
-        factorisation_lag: Newton iterations per LU factorisation (linear_solvers.reused_factorisation_options).
-        jacobian_reuse: None for Newton's method, or the contraction factor c in (0, 1) of the
-            chord method that keeps a Jacobian and its factorisation while every iteration
-            reduces the residual by c (solver.NewtonSolver); needs factorisation_lag 1.
+        factorisation_lag: Newton iterations per LU factorisation; in between GMRES
+            preconditioned by the last one (solver.NewtonSolver).
+        factorisation_reuse: None, or m: keep an LU factorisation across Newton iterations and
+            steps while GMRES preconditioned by it solves within m iterations
+            (solver.NewtonSolver); needs linear_solver "lu" and factorisation_lag 1.
         quadrature_degree: of every integral and of the material's quadrature fields
             (problem.Discretisation).
         extrapolate: Newton starts each step from the last two states extrapolated
@@ -122,7 +122,6 @@ class IndentationStudy:
     min_steps: int = 30
     hold_time: float = 0.0
     factorisation_lag: int = 1
-    jacobian_reuse: float | None = None
     factorisation_reuse: int | None = None
     quadrature_degree: int = 4
     extrapolate: bool = True
@@ -146,19 +145,20 @@ class IndentationStudy:
             raise InputError(f"hold_time must be >= 0 s, got {self.hold_time}")
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
-        reused_factorisation_options(self.factorisation_lag)  # raises for a lag < 1
+        if self.factorisation_lag < 1:
+            raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {self.factorisation_lag}")
         Discretisation(quadrature_degree=self.quadrature_degree)  # raises for a degree < 1
         linear_solver_options(self.linear_solver)  # raises for an unknown solver
         if self.depth_from not in DEPTH_SOURCES:
             raise InputError(f"depth_from must be one of {DEPTH_SOURCES}, got {self.depth_from!r}")
         if self.linear_solver != "lu" and self.factorisation_lag != 1:
             raise InputError("factorisation_lag reuses an LU factorisation: it needs linear_solver 'lu'")
-        if self.jacobian_reuse is not None:
-            if not 0 < self.jacobian_reuse < 1:
-                raise InputError(f"jacobian_reuse must be a contraction factor in (0, 1), got {self.jacobian_reuse}")
-            if self.factorisation_lag != 1:
-                raise InputError("jacobian_reuse and factorisation_lag are two ways to reuse a factorisation: "
-                                 "choose one")
+        if self.factorisation_reuse is not None:
+            if self.factorisation_reuse < 1:
+                raise InputError(f"factorisation_reuse must be >= 1 Krylov iteration, got {self.factorisation_reuse}")
+            if self.factorisation_lag != 1 or self.linear_solver != "lu":
+                raise InputError("factorisation_reuse reuses an LU factorisation as it sees fit: it needs "
+                                 "linear_solver 'lu' and factorisation_lag 1")
 
     @property
     def ramp_time(self) -> float:
@@ -283,13 +283,10 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     # consistent penalty tangent is indefinite sideways and backtracking crawls (steps failed
     # after 25 iterations at any dt on the 5k plug; full steps pass in 4-5). Steps towards
     # J = n_s0 are still shortened by the problem's step limiter, and a failed step is cut back.
-    options = {"snes_linesearch_type": "basic", **reused_factorisation_options(study.factorisation_lag),
-               **linear_solver_options(study.linear_solver)}
-    if study.factorisation_reuse is not None:
-        options.update(KRYLOV_ON_A_FACTORISATION)
+    options = {"snes_linesearch_type": "basic", **linear_solver_options(study.linear_solver)}
     problem = BiphasicProblem(domain, material, material.permeability(), loading,
                               discretisation=discretisation, petsc_options=options,
-                              jacobian_reuse=study.jacobian_reuse, factorisation_reuse=study.factorisation_reuse)
+                              factorisation_lag=study.factorisation_lag, factorisation_reuse=study.factorisation_reuse)
     problem.contacts[0].engage(False)  # the indenter arrives after swelling (run_study)
     return IndentationSetup(problem, indenter, supports + [bc.Drained("top")])
 
@@ -373,7 +370,8 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     summary.update(complete=True, steps=done["steps"] + len(steps),  # summarise
                    total_newton_iterations=recorder.newton_iterations,
                    rejected_newton_iterations=recorder.rejected_newton_iterations,
-                   jacobians=recorder.jacobians, factorisations=recorder.factorisations, wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
+                   jacobians=recorder.jacobians, factorisations=recorder.factorisations,
+                   wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
                    resumed_from_t_s=done["t"] if restored else None,
                    phase_seconds=_phases_since(phases_before, comm), peak_memory_mb=peak_memory_mb(comm),
                    **{k: last[k] for k in HISTORY_COLUMNS if not k.endswith("newton_iterations")})
@@ -390,7 +388,7 @@ def _phases_since(before: dict, comm) -> dict:
 # Settings that do not change the free-swollen state (the indenter is not there yet)
 LOADING_SETTINGS = ("rate", "indentation_depth", "hold_time", "penalty", "augmentations", "penetration_tolerance",
                     "min_steps",
-                    "factorisation_lag", "jacobian_reuse", "factorisation_reuse", "extrapolate", "linear_solver")
+                    "factorisation_lag", "factorisation_reuse", "extrapolate", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
 
@@ -517,7 +515,7 @@ class StepRecorder:
             self.xdmf.write(0.0)
         self.newton_iterations = done["newton_iterations"]  # running totals, accepted and rejected
         self.rejected_newton_iterations = done["rejected_newton_iterations"]
-        # Jacobians assembled, accepted and rejected: fewer than the iterations with jacobian_reuse
+        # Jacobians assembled and factorised (with factorisation_reuse), accepted steps and rejected
         self._jacobians_before = done.get("jacobians", 0) - problem.newton.assembled_jacobians
         self._factorisations_before = done.get("factorisations", 0) - problem.newton.factorisations
         self.last = None  # the StepInfo of the last accepted step
@@ -574,8 +572,8 @@ class StepRecorder:
 
     @property
     def factorisations(self) -> int | None:
-        """With factorisation_reuse, the factorisations so far in the run (before a restart too)."""
-        if self.study.factorisation_reuse is None:
+        """With a reused factorisation, the factorisations so far in the run (before a restart too)."""
+        if self.study.factorisation_reuse is None and self.study.factorisation_lag == 1:
             return None
         return self._factorisations_before + self.problem.newton.factorisations
 
