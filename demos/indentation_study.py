@@ -70,9 +70,9 @@ def parse_arguments(argv=None):
                         help="mm, with --augmentations")
     parser.add_argument("--min-steps", type=int, default=STUDY.min_steps,
                         help="time steps per ramp at least (more where damage needs smaller ones)")
-    parser.add_argument("--factorisation-lag", type=int, default=STUDY.factorisation_lag,
+    parser.add_argument("--factorisation-lag", type=int,
                         help="Newton iterations per LU factorisation; in between GMRES preconditioned by "
-                             "the last one (for meshes where the LU dominates, e.g. the 10k plug)")
+                             "the last one (default 3 with LU, 1 with fieldsplit)")
     parser.add_argument("--linear-solver", default=STUDY.linear_solver, choices=["lu", "fieldsplit"],
                         help="the Newton systems' solver: MUMPS, or FGMRES with a Schur-complement GAMG "
                              "preconditioner (scales to the layered plugs; see benchmarks/measured/iterative_solver)")
@@ -98,7 +98,8 @@ def studies_from(args) -> list[IndentationStudy]:
     base = dataclasses.replace(
         STUDY, indentation_depth=args.depth, level=args.level, cell_type=args.cell_type, min_steps=args.min_steps,
         penalty=args.penalty, augmentations=args.augmentations, penetration_tolerance=args.penetration_tolerance,
-        factorisation_lag=args.factorisation_lag, linear_solver=args.linear_solver, parameters=parameters,
+        factorisation_lag=args.factorisation_lag,
+        linear_solver=args.linear_solver, parameters=parameters,
         damage=damage)
     return [dataclasses.replace(base, rate=rate) for rate in args.rates]
 

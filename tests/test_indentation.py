@@ -124,7 +124,8 @@ def test_a_reused_factorisation_gives_the_same_run(comm, tmp_path, monkeypatch):
         return result
 
     monkeypatch.setattr(NewtonSolver, "solve", counting_solve)
-    variants = {"every": {}, "lag 3": {"factorisation_lag": 3}, "reuse 20": {"factorisation_reuse": 20}}
+    variants = {"every": {"factorisation_lag": 1}, "lag 3": {"factorisation_lag": 3},
+                "reuse 20": {"factorisation_lag": 1, "factorisation_reuse": 20}}
     runs, linear = {}, {}
     for name, change in variants.items():
         counts.update(newton=0, linear=0)

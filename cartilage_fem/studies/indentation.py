@@ -66,6 +66,10 @@ HISTORY_COLUMNS = [
 ]
 
 
+# Newton iterations per LU factorisation unless a study says otherwise (IndentationStudy.lag)
+DEFAULT_FACTORISATION_LAG = 3
+
+
 @dataclass(frozen=True)
 class IndentationStudy:
     """One indentation run. Lengths in mm, speed in mm/min, penalty in MPa/mm.
@@ -84,7 +88,10 @@ class IndentationStudy:
             ramp alone), while the tissue relaxes: the steps then grow (up to hold_time /
             min_steps) as the relaxation slows down.
         factorisation_lag: Newton iterations per LU factorisation; in between GMRES
-            preconditioned by the last one (solver.NewtonSolver).
+            preconditioned by the last one (solver.NewtonSolver). None (the default): 3 with
+            linear_solver "lu", which gives the iterates of plain LU (1) to the GMRES tolerance
+            in less time wherever the factorisation costs about as much as the Jacobian or more
+            (benchmarks/measured/factorisation_reuse); 1 with "fieldsplit". See lag.
         factorisation_reuse: None, or m: keep an LU factorisation across Newton iterations and
             steps while GMRES preconditioned by it solves within m iterations
             (solver.NewtonSolver); needs linear_solver "lu" and factorisation_lag 1.
@@ -93,8 +100,8 @@ class IndentationStudy:
         extrapolate: Newton starts each step from the last two states extrapolated
             (time_stepping.TimeStepping.extrapolate).
         linear_solver: "lu" (MUMPS, the default) or "fieldsplit" (FGMRES with the Schur-complement
-            GAMG preconditioner of linear_solvers.block_preconditioner_options; factorisation_lag must
-            then be 1).
+            GAMG preconditioner of linear_solvers.block_preconditioner_options; factorisation_lag
+            must then be 1 or None).
         depth_from: where the normalised depth of Eq. 9 and the arcade come from: "coordinate"
             (a flat plug: 1 - z / thickness, the fibres about e_z) or "mesh" (any layer, e.g. the
             curved geometry.dome: a Laplace solve between the faces "top" and "bottom", the
@@ -121,7 +128,7 @@ class IndentationStudy:
     penetration_tolerance: float = 1.0e-3
     min_steps: int = 30
     hold_time: float = 0.0
-    factorisation_lag: int = 1
+    factorisation_lag: int | None = None
     factorisation_reuse: int | None = None
     quadrature_degree: int = 4
     extrapolate: bool = True
@@ -145,20 +152,29 @@ class IndentationStudy:
             raise InputError(f"hold_time must be >= 0 s, got {self.hold_time}")
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
-        if self.factorisation_lag < 1:
+        if self.factorisation_lag is not None and self.factorisation_lag < 1:
             raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {self.factorisation_lag}")
         Discretisation(quadrature_degree=self.quadrature_degree)  # raises for a degree < 1
         linear_solver_options(self.linear_solver)  # raises for an unknown solver
         if self.depth_from not in DEPTH_SOURCES:
             raise InputError(f"depth_from must be one of {DEPTH_SOURCES}, got {self.depth_from!r}")
-        if self.linear_solver != "lu" and self.factorisation_lag != 1:
-            raise InputError("factorisation_lag reuses an LU factorisation: it needs linear_solver 'lu'")
+        if self.linear_solver != "lu" and self.lag != 1:
+            raise InputError("factorisation_lag reuses an LU factorisation: with linear_solver "
+                             f"{self.linear_solver!r} set factorisation_lag = 1")
         if self.factorisation_reuse is not None:
             if self.factorisation_reuse < 1:
                 raise InputError(f"factorisation_reuse must be >= 1 Krylov iteration, got {self.factorisation_reuse}")
-            if self.factorisation_lag != 1 or self.linear_solver != "lu":
+            if self.factorisation_lag not in (None, 1) or self.linear_solver != "lu":
                 raise InputError("factorisation_reuse reuses an LU factorisation as it sees fit: it needs "
                                  "linear_solver 'lu' and factorisation_lag 1")
+
+    @property
+    def lag(self) -> int:
+        """Newton iterations per LU factorisation: factorisation_lag, or its default for the
+        linear solver (3 with "lu" unless factorisation_reuse decides, 1 otherwise)."""
+        if self.factorisation_lag is not None:
+            return self.factorisation_lag
+        return DEFAULT_FACTORISATION_LAG if self.linear_solver == "lu" and self.factorisation_reuse is None else 1
 
     @property
     def ramp_time(self) -> float:
@@ -286,7 +302,7 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     options = {"snes_linesearch_type": "basic", **linear_solver_options(study.linear_solver)}
     problem = BiphasicProblem(domain, material, material.permeability(), loading,
                               discretisation=discretisation, petsc_options=options,
-                              factorisation_lag=study.factorisation_lag, factorisation_reuse=study.factorisation_reuse)
+                              factorisation_lag=study.lag, factorisation_reuse=study.factorisation_reuse)
     problem.contacts[0].engage(False)  # the indenter arrives after swelling (run_study)
     return IndentationSetup(problem, indenter, supports + [bc.Drained("top")])
 
@@ -573,7 +589,7 @@ class StepRecorder:
     @property
     def factorisations(self) -> int | None:
         """With a reused factorisation, the factorisations so far in the run (before a restart too)."""
-        if self.study.factorisation_reuse is None and self.study.factorisation_lag == 1:
+        if self.study.factorisation_reuse is None and self.study.lag == 1:
             return None
         return self._factorisations_before + self.problem.newton.factorisations
 
