@@ -7,6 +7,7 @@ command-line options win over both.
 """
 
 import logging
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -178,6 +179,22 @@ class FractionToBoundary:
             y.scale(self.last_step)
 
 
+def _weakly(method):
+    """A PETSc callback that calls a bound method without keeping its object alive.
+
+    PETSc holds its callbacks where Python's garbage collector cannot see them, so a bound
+    method of the object that owns the SNES would make a cycle (solver -> SNES -> method ->
+    solver) that is never collected: every problem's mesh, forms and communicators would stay
+    alive until the process ends, and MPICH runs out of communicators after some hundreds.
+    """
+    ref = weakref.WeakMethod(method)
+
+    def call(*args):
+        return ref()(*args)
+
+    return call
+
+
 def merged_options(prefix: str, user: dict | None) -> dict:
     """Defaults, then the user's dict, minus anything already set on the command line.
 
@@ -283,11 +300,11 @@ class NewtonSolver:
             logger.debug("fieldsplit preconditioner: %d u and %d p dofs",
                          *(s.getSize() for s in self.splits.index_sets))
         self.snes.setConvergenceHistory(reset=True)
-        self.snes.setFunction(self._assemble_residual, self._nonlinear.b)
+        self.snes.setFunction(_weakly(self._assemble_residual), self._nonlinear.b)
         # A reused factorisation: the preconditioner factorises its own copy of the Jacobian, which
         # changes only when a new factorisation is due (PETSc factorises a matrix that changed)
         self._preconditioner_matrix = self._nonlinear.A.duplicate() if reuses else None
-        self.snes.setJacobian(self._assemble_jacobian, self._nonlinear.A, self._preconditioner_matrix)
+        self.snes.setJacobian(_weakly(self._assemble_jacobian), self._nonlinear.A, self._preconditioner_matrix)
         # The lifting assembles the Jacobian at its iterate (see _assemble_residual); zeroing the
         # Dirichlet rows and columns then must keep the sparsity the factorisation was analysed for.
         self._nonlinear.A.setOption(PETSc.Mat.Option.KEEP_NONZERO_PATTERN, True)
