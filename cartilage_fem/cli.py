@@ -38,7 +38,7 @@ def run(args) -> int:
     write_json(config.directory / "config.json", resolved(config), comm)
     for study in config.studies:
         run_study(study, config.directory / f"rate_{study.rate:g}", comm, domain=domain,
-                  resume=config.resume or args.resume, swollen_cache=config.swollen_cache)
+                  resume=config.resume or args.resume, swollen_cache=config.swollen_cache, vtx=config.vtx)
     return 0
 
 

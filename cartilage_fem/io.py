@@ -128,6 +128,54 @@ class XDMFSeries:
         self.close()
 
 
+class VTXSeries:
+    """The state at its own degrees, for ParaView (ADIOS2 VTX, BP4): the displacement in its
+    Lagrange space (P2 in the study) into `<stem>_displacement.bp`, the fluid pressure and each
+    contact's pressure in the pressure's space into `<stem>_pressure.bp`. XDMF (XDMFSeries)
+    holds u at the vertices only and the material's fields as cell averages.
+
+    VTX files cannot be appended to: a resumed run writes new ones, named after the time it
+    resumes from (`<stem>_displacement_from_<t>s.bp`, ...).
+
+    Args:
+        path: the files' stem (e.g. out / "solution"; its directory is created).
+        problem: the BiphasicProblem whose state is written.
+        resumed_from: None for a new run, else the time (s) a resumed run starts from.
+    """
+
+    def __init__(self, path: str | Path, problem, resumed_from: float | None = None):
+        path = Path(path)
+        msh = problem.domain.mesh
+        if msh.comm.rank == 0:
+            path.parent.mkdir(parents=True, exist_ok=True)
+        msh.comm.barrier()
+        self._problem = problem
+        self.u = fem.Function(problem.W.sub(0).collapse()[0], name="displacement")
+        self.p = fem.Function(problem.W.sub(1).collapse()[0], name="fluid_pressure")
+        names = ["contact_pressure" + ("" if i == 0 else f"_{i}") for i in range(len(problem.contacts))]
+        self._contacts = [(term, fem.Function(self.p.function_space, name=name))
+                          for term, name in zip(problem.contacts, names)]
+        tail = "" if resumed_from is None else f"_from_{resumed_from:.6g}s"
+        self.paths = [path.with_name(f"{path.name}_displacement{tail}.bp"), path.with_name(f"{path.name}_pressure{tail}.bp")]
+        self._writers = [io.VTXWriter(msh.comm, self.paths[0], [self.u], engine="BP4"),
+                         io.VTXWriter(msh.comm, self.paths[1], [self.p, *(f for _, f in self._contacts)],
+                                      engine="BP4")]
+
+    def write(self, t: float) -> None:
+        """Write the current state at time t (s)."""
+        self.u.interpolate(self._problem.displacement)
+        self.p.interpolate(self._problem.pressure)
+        for term, pressure in self._contacts:
+            pressure.interpolate(term.pressure())
+        for writer in self._writers:
+            writer.write(t)
+
+    def close(self) -> None:
+        """Close the files."""
+        for writer in self._writers:
+            writer.close()
+
+
 def write_json(path: str | Path, data, comm: MPI.Comm = MPI.COMM_WORLD) -> None:
     """Write data as JSON on rank 0 of comm, atomically (a reader never sees half a file).
 

@@ -52,6 +52,8 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"damage": {"fibre_onset": 0.3}}, r"\[damage\]: damage needs 0 < onset < failure strain"),
     ({"output": {"log_level": "LOUD"}}, r"output.log_level = 'LOUD'; allowed: \['DEBUG', 'INFO'"),
     ({"output": {"resume": "yes"}}, r"output.resume = 'yes': expected a bool"),
+    ({"output": {"vtx": 1}}, r"output.vtx = 1: expected a bool"),
+    ({"study": {"factorisation_reuse": 0}}, r"factorisation_reuse must be >= 1 Krylov iteration, got 0"),
     ({"study": 5}, r"\[study\] must be a table of keys, got 5"),
 ])
 def test_a_bad_configuration_is_refused_naming_the_key(data, message, tmp_path):

@@ -12,6 +12,7 @@ one place, every key checked before any mesh is built::
     swollen_cache = "results/indentation/swollen"   # "none": swell every run
     resume = false
     log_level = "INFO"
+    vtx = false             # also solution_displacement.bp (P2) and solution_pressure.bp (VTX)
 
 An unknown section or key, a value of the wrong type or out of range each give one InputError
 naming the key, the value and what is allowed. `demos/indentation_study.toml` is the paper's
@@ -34,7 +35,8 @@ from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.studies.indentation import PAPER_RATES, IndentationStudy
 
 STUDY_KEYS = [f.name for f in fields(IndentationStudy) if f.name not in ("rate", "parameters", "damage")]
-OUTPUT_DEFAULTS = {"directory": "results/indentation", "swollen_cache": "", "resume": False, "log_level": "INFO"}
+OUTPUT_DEFAULTS = {"directory": "results/indentation", "swollen_cache": "", "resume": False, "log_level": "INFO",
+                   "vtx": False}
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,7 @@ class StudyConfig:
     swollen_cache: Path | None
     resume: bool
     log_level: str
+    vtx: bool = False  # also the state at its own degrees in ADIOS2 VTX files (io.VTXSeries)
 
 
 def load_config(path: str | Path) -> StudyConfig:
@@ -108,7 +111,7 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
     cache = output["swollen_cache"]
     swollen_cache = None if cache == "none" else (base / cache if cache else directory / "swollen")
     return StudyConfig(studies, None if mesh is None else base / mesh, directory, swollen_cache,
-                       output["resume"], output["log_level"].upper())
+                       output["resume"], output["log_level"].upper(), output["vtx"])
 
 
 def resolved(config: StudyConfig) -> dict:
@@ -120,7 +123,7 @@ def resolved(config: StudyConfig) -> dict:
             "damage": {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first.damage).items()},
             "output": {"directory": str(config.directory),
                        "swollen_cache": "none" if config.swollen_cache is None else str(config.swollen_cache),
-                       "resume": config.resume, "log_level": config.log_level}}
+                       "resume": config.resume, "log_level": config.log_level, "vtx": config.vtx}}
 
 
 def _is_number(value) -> bool:

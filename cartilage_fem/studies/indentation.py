@@ -28,7 +28,7 @@ from cartilage_fem.geometry.depth import depth_from_surfaces, surface_normal
 from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
-from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.io import ScalarHistory, VTXSeries, XDMFSeries, write_json
 from cartilage_fem.linear_solvers import linear_solver_options
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
 from cartilage_fem.materials.damage import Damage, DamageParameters
@@ -308,7 +308,7 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
 
 
 def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: bool = False,
-              swollen_cache: Path | None = None) -> dict:
+              swollen_cache: Path | None = None, vtx: bool = False) -> dict:
     """Swell, indent, and write solution.xdmf, history.csv (per step) and summary.json into out.
 
     Args:
@@ -320,6 +320,8 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
             its checkpoint (same mesh and number of ranks).
         swollen_cache: a directory of free-swollen states (see swell): a run whose mesh and
             model match a saved one starts from it instead of swelling again.
+        vtx: also write the state at its own degrees at the output times, in ADIOS2 VTX files
+            (io.VTXSeries: solution_displacement.bp, solution_pressure.bp).
 
     Returns:
         The summary, also in out/summary.json. It holds every setting, the output times, the touch
@@ -369,7 +371,8 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
                "swelling": swelling["summary"], "complete": False}
     write_json(summary_file, summary, comm)
 
-    recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored)
+    recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored,
+                            vtx=vtx)
     stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.max_step,
                             dt_min=1e-6 * study.ramp_time, extrapolate=study.extrapolate)
     try:
@@ -516,19 +519,23 @@ class StepRecorder:
         done: what the run had done before (t = 0 and no steps for a new run).
         start: the run's start, time.perf_counter() (s).
         append: continue the outputs of a restored run.
+        vtx: write io.VTXSeries files too, at the output times (and the start).
     """
 
     def __init__(self, study, problem, indenter, out: Path, checkpoint: Checkpoint, done: dict,
-                 start: float, append: bool):
+                 start: float, append: bool, vtx: bool = False):
         self.study, self.problem, self.indenter, self.start = study, problem, indenter, start
         self.comm = problem.domain.mesh.comm
         self.contact, self.damage = problem.contacts[0], problem.solid.damage
         self.checkpoint, self.done = checkpoint, done
         self.xdmf = XDMFSeries(out / "solution.xdmf", problem, append=append)
+        self.vtx = VTXSeries(out / "solution", problem, resumed_from=done["t"] if append else None) if vtx else None
         keep = ("t_s", done["t"]) if append else None
         self.history = ScalarHistory(out / "history.csv", HISTORY_COLUMNS, self.comm, keep_until=keep)
         if not append:
             self.xdmf.write(0.0)
+        if self.vtx is not None:
+            self.vtx.write(done["t"])
         self.newton_iterations = done["newton_iterations"]  # running totals, accepted and rejected
         self.rejected_newton_iterations = done["rejected_newton_iterations"]
         # Jacobians assembled and factorised (with factorisation_reuse), accepted steps and rejected
@@ -572,6 +579,8 @@ class StepRecorder:
                             **{f"{key}_contact": value for key, value in in_contact.items()})
         if info.is_output_time:
             self.xdmf.write(info.t)
+            if self.vtx is not None:
+                self.vtx.write(info.t)
         self.last = info
         if info.is_output_time or info.step % CHECKPOINT_EVERY == 0:
             self.save_checkpoint()
@@ -610,5 +619,7 @@ class StepRecorder:
         """
         self.progress.close()
         self.xdmf.close()
+        if self.vtx is not None:
+            self.vtx.close()
         self.history.close()
         return self.history.rows[-1]

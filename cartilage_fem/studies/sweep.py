@@ -159,7 +159,8 @@ def run_sweep(sweep: Sweep, comm, resume: bool = False) -> list[dict]:
             logger.info("sweep case %d of %d, %s: %g mm/min", number, len(sweep.cases), case.name, study.rate)
             try:
                 run_study(study, directory / f"rate_{study.rate:g}", comm, domain=meshes.get(config.mesh),
-                          resume=resume or config.resume, swollen_cache=sweep.directory / "swollen")
+                          resume=resume or config.resume, swollen_cache=sweep.directory / "swollen",
+                          vtx=config.vtx)
             except ConvergenceError as error:
                 logger.error("sweep case %s at %g mm/min failed: %s", case.name, study.rate, error)
                 failed.append((case.name, study.rate))
