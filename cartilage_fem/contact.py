@@ -1,7 +1,10 @@
-"""Frictionless contact of a face with a rigid sphere (an indenter), by penalty.
+"""Frictionless contact of a face with a rigid sphere or flat-ended punch (an indenter), by penalty.
 
 For a point of the face at its current position x = X + u, the gap to a sphere of radius R
-centred at c is ``g = |x - c| - R`` (negative: penetration). The contact pressure is
+centred at c is ``g = |x - c| - R`` (negative: penetration). A flat-ended cylindrical punch with
+a rounded edge is the sphere swept over a horizontal disc of radius b about c (its flat face of
+radius b at the sphere's bottom, the edge rounded to R, the punch's radius b + R): the gap is the
+distance to that disc less R, which is the sphere's for b = 0. The contact pressure is
 p_c = eps_N <-g>_+, pushing the face along ``n_c = (x - c)/|x - c|``, away from the centre; its work
 enters the weak form as -∫ p_c n_c · v dA (reference area), and ufl.derivative of that term is the
 consistent Jacobian. [choice] Penalty: the penetration at a contact pressure p is p / eps_N, so
@@ -32,16 +35,21 @@ class RigidSphereContact:
 
     Attributes:
         boundary: the face that can touch (name or facet tag).
-        radius: R (mm).
+        radius: R (mm), of the sphere, or of a flat punch's rounded edge.
         centre: centre(t), the sphere's centre (mm) at time t (s), relative to the contact term's
             origin (0 unless placed with SphereContactTerm.set_origin, e.g. on the swollen surface).
         penalty: eps_N in MPa/mm.
         augmentations: Uzawa updates per step (0: pure penalty).
         penetration_tolerance: mm; augmenting stops below it.
+        flat_radius: b (mm): 0 for the sphere; > 0 for a flat-ended punch of radius b + R, its
+            flat face (radius b) horizontal at the height centre_z - R. The rigid body is the
+            sphere swept over the disc, 2R thick: a Newton step that carries the surface more
+            than R into it finds the far side's normal (as for the sphere), so R must be large
+            against the indentation per step.
 
     Raises:
         InputError: radius or penalty not > 0, augmentations < 0, penetration_tolerance not > 0,
-            or a centre(t) that does not return a 3-vector.
+            flat_radius < 0, or a centre(t) that does not return a 3-vector.
     """
 
     boundary: str | int
@@ -50,10 +58,13 @@ class RigidSphereContact:
     penalty: float
     augmentations: int = 0  # Uzawa updates per step (0: pure penalty)
     penetration_tolerance: float = 1.0e-3  # mm; augmenting stops below it
+    flat_radius: float = 0.0  # mm; > 0: a flat-ended punch (the sphere swept over a disc)
 
     def __post_init__(self):
         if not self.radius > 0 or not self.penalty > 0:
             raise InputError(f"contact needs radius > 0 and penalty > 0, got {self.radius}, {self.penalty}")
+        if not self.flat_radius >= 0:
+            raise InputError(f"a flat punch's flat_radius must be >= 0 mm, got {self.flat_radius}")
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError(f"contact needs augmentations >= 0 and penetration_tolerance > 0, got "
                              f"{self.augmentations}, {self.penetration_tolerance}")
@@ -75,6 +86,42 @@ def sphere_gap(x, centre, radius):
     d = x - centre
     distance = ufl.sqrt(ufl.dot(d, d))
     return distance - radius, d / distance
+
+
+def punch_gap(x, centre, radius, flat_radius):
+    """The gap to a flat-ended punch: the sphere of radius R swept over the horizontal disc of
+    radius b about c. g = |x - q| - R with q the disc's point closest to x, and the normal
+    (x - q)/|x - q|: under the flat face q lies straight above x (g = c_z - R - z, n = -e_z),
+    beside it on the disc's rim (the rounded edge). For b = 0 sphere_gap.
+
+    Args:
+        x: the current position of the face's points (mm, UFL).
+        centre: c (mm).
+        radius: R (mm), the edge's radius.
+        flat_radius: b (mm), the flat face's.
+
+    Returns:
+        The gap g (mm, negative in penetration) and the unit normal n_c, both UFL.
+    """
+    if flat_radius == 0:
+        return sphere_gap(x, centre, radius)
+    d = x - centre
+    # the in-plane offset's share beyond the disc's rim; rho regularised by 1e-12 mm on the axis
+    rho = ufl.sqrt(d[0] ** 2 + d[1] ** 2 + 1.0e-24)
+    beyond = ufl.max_value(1.0 - flat_radius / rho, 0.0)
+    e = ufl.as_vector((beyond * d[0], beyond * d[1], d[2]))
+    distance = ufl.sqrt(ufl.dot(e, e))
+    return distance - radius, e / distance
+
+
+def punch_gap_values(x: np.ndarray, centre: np.ndarray, radius: float, flat_radius: float) -> np.ndarray:
+    """punch_gap's g at points x (n, 3), in numpy (mm)."""
+    d = x - centre
+    if flat_radius == 0:
+        return np.linalg.norm(d, axis=1) - radius
+    rho = np.hypot(d[:, 0], d[:, 1])
+    beyond = np.maximum(1.0 - flat_radius / np.maximum(rho, 1.0e-12), 0.0)
+    return np.sqrt((beyond * rho) ** 2 + d[:, 2] ** 2) - radius
 
 
 def contact_pressure(gap, penalty, multiplier=0.0):
@@ -138,7 +185,7 @@ class SphereContactTerm:
         self.engaged = fem.Constant(msh, 1.0)  # 0: the sphere is not there (e.g. while swelling)
         self.centre = fem.Constant(msh, np.asarray(condition.centre(0.0), dtype=float))
         x = ufl.SpatialCoordinate(msh) + u
-        gap, normal = sphere_gap(x, self.origin + self.centre, condition.radius)
+        gap, normal = punch_gap(x, self.origin + self.centre, condition.radius, condition.flat_radius)
         self.multiplier = None
         V = fem.functionspace(msh, ("Lagrange", degree))
         points = V.element.interpolation_points
@@ -235,7 +282,8 @@ class SphereContactTerm:
         Returns:
             g (mm), shape (n,).
         """
-        return np.linalg.norm(X + u - self.origin.value - self.centre.value, axis=1) - self.condition.radius
+        return punch_gap_values(X + u, self.origin.value + self.centre.value, self.condition.radius,
+                                self.condition.flat_radius)
 
     def pressure(self) -> fem.Function:
         """The contact pressure p_c (MPa) of the current state at the face's nodes (zero at every

@@ -78,6 +78,10 @@ class IndentationStudy:
         rate: indenter speed (the paper: 5, 15, 60, 120 mm/min).
         indentation_depth: the indenter's travel after touching the swollen surface (0.3 mm).
         indenter_radius, plug_radius, thickness: the geometry (1, 2.75, 1 mm).
+        indenter_flat_radius: 0 for the paper's hemisphere; b > 0 for a flat-ended cylindrical
+            punch of radius b + indenter_radius, its flat face of radius b, its edge rounded to
+            indenter_radius (contact.RigidSphereContact flat_radius). The damage scalars "under
+            the indenter" are then those within the punch's radius.
         level, cell_type: the quarter-plug mesh (plug_mesh: geometry.plug.LEVELS, or the
             layered hexahedra of geometry.layered_plug.LEVELS).
         penalty: contact penalty eps_N (penetration = contact pressure / eps_N).
@@ -119,6 +123,7 @@ class IndentationStudy:
     rate: float = 5.0
     indentation_depth: float = 0.3
     indenter_radius: float = 1.0
+    indenter_flat_radius: float = 0.0
     plug_radius: float = PLUG_RADIUS
     thickness: float = PLUG_THICKNESS
     level: str = "coarse"
@@ -143,8 +148,10 @@ class IndentationStudy:
         if not 0 < self.indentation_depth < self.thickness:
             raise InputError(f"indentation depth {self.indentation_depth} mm must lie in (0, thickness = "
                              f"{self.thickness} mm)")
-        if not 0 < self.indenter_radius < self.plug_radius:
-            raise InputError(f"the indenter (radius {self.indenter_radius} mm) must be smaller than the plug "
+        if not self.indenter_flat_radius >= 0:
+            raise InputError(f"indenter_flat_radius must be >= 0 mm, got {self.indenter_flat_radius}")
+        if not (0 < self.indenter_radius and self.footprint_radius < self.plug_radius):
+            raise InputError(f"the indenter (radius {self.footprint_radius} mm) must be smaller than the plug "
                              f"(radius {self.plug_radius} mm)")
         if self.min_steps < 1 or not self.penalty > 0:
             raise InputError("need min_steps >= 1 and penalty > 0")
@@ -167,6 +174,11 @@ class IndentationStudy:
             if self.factorisation_lag not in (None, 1) or self.linear_solver != "lu":
                 raise InputError("factorisation_reuse reuses an LU factorisation as it sees fit: it needs "
                                  "linear_solver 'lu' and factorisation_lag 1")
+
+    @property
+    def footprint_radius(self) -> float:
+        """The indenter's radius in plan (mm): the sphere's, or the flat punch's b + R."""
+        return self.indenter_flat_radius + self.indenter_radius
 
     @property
     def lag(self) -> int:
@@ -291,7 +303,8 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
                               fibres, study.parameters, Damage(study.damage))
     indenter = Indenter(study)
     contact = RigidSphereContact("top", study.indenter_radius, indenter.centre, study.penalty,
-                                 study.augmentations, study.penetration_tolerance)
+                                 study.augmentations, study.penetration_tolerance,
+                                 flat_radius=study.indenter_flat_radius)
     supports = [bc.Displacement("bottom"), bc.Displacement("symmetry_x", component=0),
                 bc.Displacement("symmetry_y", component=1), bc.Drained("lateral"), bc.Sealed("bottom")]
     loading = supports + [contact, DrainedOutsideContact(contact)]
@@ -461,12 +474,12 @@ def under_indenter(study: IndentationStudy):
     """The region of the damage scalars without a suffix: reference radius <= the indenter's, the whole thickness.
 
     Args:
-        study: the settings (indenter_radius, mm).
+        study: the settings (footprint_radius, mm).
 
     Returns:
         A region for Damage.summary, a function of the reference coordinates x (3, n).
     """
-    return lambda x: np.hypot(x[0], x[1]) <= study.indenter_radius
+    return lambda x: np.hypot(x[0], x[1]) <= study.footprint_radius
 
 
 def contact_zone(study: IndentationStudy, contact_radius: float):
@@ -544,7 +557,7 @@ class StepRecorder:
         self.last = None  # the StepInfo of the last accepted step
         self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.end_time, self.comm)
         points = self.damage.points
-        self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.indenter_radius  # owned points
+        self._on_axis = np.hypot(points[:, 0], points[:, 1]) < 0.1 * study.footprint_radius  # owned points
         self._axis_heights = points[self._on_axis, 2]
 
     def _depth_of_max_collagen_damage_on_axis(self) -> float:
