@@ -90,9 +90,9 @@ def sphere_gap(x, centre, radius):
 
 def punch_gap(x, centre, radius, flat_radius):
     """The gap to a flat-ended punch: the sphere of radius R swept over the horizontal disc of
-    radius b about c. g = |x - q| - R with q the disc's point closest to x, and the normal
-    (x - q)/|x - q|: under the flat face q lies straight above x (g = c_z - R - z, n = -e_z),
-    beside it on the disc's rim (the rounded edge). For b = 0 sphere_gap.
+    radius b about c. ``g = |x - q| - R`` with q the disc's point closest to x, and the normal
+    ``(x - q)/|x - q|``: under the flat face q lies straight above x (``g = c_z - R - z``,
+    ``n = -e_z``), beside it on the disc's rim (the rounded edge). For b = 0 sphere_gap.
 
     Args:
         x: the current position of the face's points (mm, UFL).
