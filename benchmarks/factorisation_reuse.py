@@ -62,7 +62,7 @@ def main() -> None:
             runs[f"{variant}, degree {args.quadrature_degree}"] = [
                 run_study(study, out / variant, comm, swollen_cache=cache)]
             if comm.rank == 0:
-                print(table(runs), flush=True)
+                print(table(runs), table(runs, cpu=True), sep="\n", flush=True)
 
 
 if __name__ == "__main__":

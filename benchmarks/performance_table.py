@@ -11,7 +11,8 @@ The phases are the study's own (cartilage_fem.profiling, in summary.json since t
 issue's work; older runs show "-"): swelling, Jacobian assembly, residual assembly, the linear
 solves with the rest of Newton, the damage update, and recording (history, XDMF, checkpoints).
 For a resumed run the phases and the memory are those of its last part, the total its whole
-wall time.
+wall time. With --cpu the phases and the total are the process's CPU times (the slowest rank's),
+which on a machine shared with other jobs vary less with their load than wall times do.
 """
 
 import argparse
@@ -35,12 +36,12 @@ PHASES = {"swelling": "free swelling", "jacobian": "Jacobian assembly", "residua
           "damage": "step check (damage update)", "record": "record (history, output, checkpoint)"}
 
 
-def row(label: str, summary: dict) -> dict:
+def row(label: str, summary: dict, cpu: bool = False) -> dict:
     study = summary["study"]
     accepted = summary["total_newton_iterations"]  # of the accepted steps
     rejected = summary.get("rejected_newton_iterations")
     newton = accepted + (rejected or 0)
-    phases = summary.get("phase_seconds")
+    phases = summary.get("phase_cpu_seconds" if cpu else "phase_seconds")
     values = {"run": label, "rate": f"{study['rate']:g}", "level": study.get("level", "?"),
               "dofs": summary.get("dofs"), "ranks": summary.get("ranks"), "steps": summary["steps"],
               "newton": newton, "per_step": f"{accepted / summary['steps']:.2f}",
@@ -48,7 +49,8 @@ def row(label: str, summary: dict) -> dict:
               # LU factorisations: one per Jacobian without a reused factorisation
               "factorisations": summary.get("factorisations") or summary.get("jacobians"),
               "rejected": None if rejected is None else f"{100 * rejected / newton:.1f}",
-              "total": f"{summary['wall_time_s']:.0f}",
+              "total": None if cpu and "cpu_time_s" not in summary else
+              f"{summary['cpu_time_s' if cpu else 'wall_time_s']:.0f}",
               "memory": None if "peak_memory_mb" not in summary else f"{summary['peak_memory_mb']:.0f}",
               "force": f"{summary['force_N']:.4f}", "collagen": f"{summary['collagen_max_damage']:.4f}",
               "matrix": f"{summary['matrix_max_damage']:.4f}"}
@@ -67,11 +69,11 @@ def summaries(directory: Path) -> list[dict]:
     return [summary for summary in found if "steps" in summary]  # not the stopped ones
 
 
-def table(runs: dict[str, list[dict]]) -> str:
+def table(runs: dict[str, list[dict]], cpu: bool = False) -> str:
     lines = [" | ".join(heading for heading, _ in COLUMNS.values()), "|".join("---" for _ in COLUMNS)]
     for label, found in runs.items():
         for summary in found:
-            values = row(label, summary)
+            values = row(label, summary, cpu)
             lines.append(" | ".join("-" if values.get(key) is None else str(values[key]) for key in COLUMNS))
     return "\n".join(f"| {line} |" for line in lines) + "\n"
 
@@ -80,6 +82,7 @@ def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("runs", nargs="+", metavar="LABEL=DIR",
                         help="a run directory (summary.json) or a study's (rate_<r>/summary.json), and its label")
+    parser.add_argument("--cpu", action="store_true", help="CPU instead of wall times")
     args = parser.parse_args(argv)
     runs = {}
     for item in args.runs:
@@ -88,7 +91,7 @@ def main(argv=None) -> None:
         if not found:
             parser.error(f"{item!r}: expected LABEL=DIR with a finished run's summary.json in DIR or DIR/rate_<r>")
         runs[label] = found
-    sys.stdout.write(table(runs))
+    sys.stdout.write(table(runs, args.cpu))
 
 
 if __name__ == "__main__":

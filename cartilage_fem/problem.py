@@ -13,6 +13,7 @@ keeps its residual on the scale of the momentum one (Newton's line search needs 
 the linearised system a symmetric saddle point.
 """
 
+import logging
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -29,6 +30,8 @@ from cartilage_fem.kinematics import deformation_gradient, nominal_stress, right
 from cartilage_fem.materials.base import ModelContext, PermeabilityModel, SolidModel
 from cartilage_fem.parallel import assemble_global_scalar, global_min
 from cartilage_fem.solver import FractionToBoundary, NewtonResult, NewtonSolver
+
+logger = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -366,6 +369,7 @@ class BiphasicProblem:
         for _ in range(max((d.condition.max_updates for d in self.contact_drainage), default=0)):
             if not result.converged or not any([d.update() for d in self.contact_drainage]):
                 break
+            logger.debug("  the drained set under the contact changed: solving the step again")
             self._rebuild_dirichlet()
             result = _joined(result, self.newton.solve())
         return result

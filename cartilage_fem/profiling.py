@@ -1,12 +1,13 @@
-"""The phases of a run: wall time per phase, and PETSc log stages so that `-log_view` says where
-time goes inside them.
+"""The phases of a run: wall and CPU time per phase, and PETSc log stages so that `-log_view`
+says where time goes inside them. The CPU time (of this process, its threads included) is the
+measure to compare on a machine that other jobs share, where wall times vary with their load.
 
 Phases: free swelling, Newton (with the Jacobian and residual assemblies as phases of their own,
 the rest being the linear solves), the damage update (with the non-local average), the commit of
 internal variables and what is recorded after each step (history, output, checkpoints). With
 `-log_view` (e.g. `PETSC_OPTIONS="-log_view :profile.txt"` in the environment of a demo) PETSc
 prints its events (assembly, factorisation, solves, ...) per stage. Without it a phase costs a
-push, a pop and two clock readings.
+push, a pop and four clock readings.
 """
 
 import resource
@@ -19,6 +20,7 @@ from petsc4py import PETSc
 
 _stages: dict[str, PETSc.Log.Stage] = {}
 _seconds: dict[str, float] = defaultdict(float)
+_cpu_seconds: dict[str, float] = defaultdict(float)
 
 
 @contextmanager
@@ -27,18 +29,19 @@ def stage(name: str):
     nest, and a phase's time includes those nested in it)."""
     if name not in _stages:
         _stages[name] = PETSc.Log.Stage(name)
-    start = time.perf_counter()
+    start, cpu_start = time.perf_counter(), time.process_time()
     _stages[name].push()
     try:
         yield
     finally:
         _stages[name].pop()
         _seconds[name] += time.perf_counter() - start
+        _cpu_seconds[name] += time.process_time() - cpu_start
 
 
-def phase_seconds() -> dict[str, float]:
-    """The wall time spent in each phase so far by this process (s), by name."""
-    return dict(_seconds)
+def phase_seconds(cpu: bool = False) -> dict[str, float]:
+    """The wall (or, with cpu, this process's CPU) time spent in each phase so far (s), by name."""
+    return dict(_cpu_seconds if cpu else _seconds)
 
 
 def peak_memory_mb(comm) -> float:

@@ -51,6 +51,8 @@ def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_pat
     phases = summary["phase_seconds"]
     assert phases["free swelling"] > 0
     assert 0 < phases["Jacobian assembly"] + phases["residual assembly"] < phases["Newton"] < summary["wall_time_s"]
+    cpu = summary["phase_cpu_seconds"]
+    assert 0 < cpu["Jacobian assembly"] < cpu["Newton"] <= summary["cpu_time_s"]
     assert summary["dofs"] == 8494 and summary["peak_memory_mb"] > 100
 
 

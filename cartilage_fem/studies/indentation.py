@@ -93,9 +93,10 @@ class IndentationStudy:
             min_steps) as the relaxation slows down.
         factorisation_lag: Newton iterations per LU factorisation; in between GMRES
             preconditioned by the last one (solver.NewtonSolver). None (the default): 3 with
-            linear_solver "lu", which gives the iterates of plain LU (1) to the GMRES tolerance
-            in less time wherever the factorisation costs about as much as the Jacobian or more
-            (benchmarks/measured/factorisation_reuse); 1 with "fieldsplit". See lag.
+            linear_solver "lu", which gives the iterates of plain LU (1) to the GMRES tolerance;
+            it saves time where the factorisation costs several Jacobian assemblies (the 10k
+            and layered plugs), and is neutral where the two cost alike (the coarse plug:
+            benchmarks/measured/factorisation_reuse); 1 with "fieldsplit". See lag.
         factorisation_reuse: None, or m: keep an LU factorisation across Newton iterations and
             steps while GMRES preconditioned by it solves within m iterations
             (solver.NewtonSolver); needs linear_solver "lu" and factorisation_lag 1.
@@ -357,7 +358,8 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
     checkpoint_dir = out / "checkpoint"
     if resume:  # before the set-up and the swelling, which take minutes on the finer plugs
         refuse_unresumable(checkpoint_dir, comm, [out / "history.csv", out / "solution.xdmf"])
-    start, phases_before = time.perf_counter(), phase_seconds()
+    start, cpu_start = time.perf_counter(), time.process_time()
+    phases_before, cpu_before = phase_seconds(), phase_seconds(cpu=True)
 
     setup = build(study, comm, domain)  # build
     problem = setup.problem
@@ -405,15 +407,17 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
                    jacobians=recorder.jacobians, factorisations=recorder.factorisations,
                    wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
                    resumed_from_t_s=done["t"] if restored else None,
-                   phase_seconds=_phases_since(phases_before, comm), peak_memory_mb=peak_memory_mb(comm),
+                   phase_seconds=_phases_since(phases_before, phase_seconds(), comm),
+                   phase_cpu_seconds=_phases_since(cpu_before, phase_seconds(cpu=True), comm),
+                   cpu_time_s=comm.allreduce(time.process_time() - cpu_start, op=MPI.MAX),
+                   peak_memory_mb=peak_memory_mb(comm),
                    **{k: last[k] for k in HISTORY_COLUMNS if not k.endswith("newton_iterations")})
     write_json(summary_file, summary, comm)
     return summary
 
 
-def _phases_since(before: dict, comm) -> dict:
-    """The wall time of each phase (profiling.stage) since `before`, the slowest rank's (s)."""
-    now = phase_seconds()
+def _phases_since(before: dict, now: dict, comm) -> dict:
+    """The time of each phase (profiling.phase_seconds) from `before` to `now`, the slowest rank's (s)."""
     return {name: comm.allreduce(seconds - before.get(name, 0.0), op=MPI.MAX) for name, seconds in sorted(now.items())}
 
 
