@@ -430,9 +430,19 @@ DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step
 
 def swelling_key(study: IndentationStudy, problem) -> str:
     """A name for the free-swollen state of a study: a hash of every setting that shapes it (the
-    mesh, Table 1, the damage model, the number of ranks), not of the loading."""
-    settings = {k: v for k, v in asdict(study).items() if k not in LOADING_SETTINGS}
-    settings["damage"] = {k: v for k, v in settings["damage"].items() if k not in DAMAGE_STEP_SETTINGS}
+    mesh, Table 1, the damage model, the number of ranks), not of the loading. Settings at their
+    defaults are left out, so that a version of the code that adds a setting (at a default that
+    keeps the old behaviour) still finds the states saved before it."""
+    defaults = asdict(IndentationStudy())
+
+    def changed(values: dict, default: dict) -> dict:
+        return {k: v for k, v in values.items() if k not in default or v != default[k]}
+
+    settings = changed({k: v for k, v in asdict(study).items() if k not in LOADING_SETTINGS + ("parameters", "damage")},
+                       defaults)
+    settings["parameters"] = changed(asdict(study.parameters), defaults["parameters"])
+    settings["damage"] = changed({k: v for k, v in asdict(study.damage).items() if k not in DAMAGE_STEP_SETTINGS},
+                                 defaults["damage"])
     msh = problem.domain.mesh
     x = msh.geometry.x[: msh.geometry.index_map().size_local]
     settings["mesh"] = [msh.topology.index_map(3).size_global, msh.geometry.index_map().size_global,
