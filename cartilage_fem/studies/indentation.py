@@ -88,6 +88,10 @@ class IndentationStudy:
         augmentations, penetration_tolerance: augmented-Lagrangian contact (0: pure penalty).
         min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
             more where damage needs smaller ones.
+        cycles: the number of loading ramps (1: the paper's single ramp). With n > 1 the
+            indenter goes down to indentation_depth and back up to the touch point at the same
+            speed, n - 1 times, before the last ramp down (a triangle wave of 2 n - 1 ramps);
+            the hold, if any, follows the last. The report's figures cover the first ramp.
         hold_time: after the ramp the indenter holds its depth this long (s; 0: the paper's
             ramp alone), while the tissue relaxes: the steps then grow (up to hold_time /
             min_steps) as the relaxation slows down.
@@ -133,6 +137,7 @@ class IndentationStudy:
     augmentations: int = 0
     penetration_tolerance: float = 1.0e-3
     min_steps: int = 30
+    cycles: int = 1
     hold_time: float = 0.0
     factorisation_lag: int | None = None
     factorisation_reuse: int | None = None
@@ -156,6 +161,8 @@ class IndentationStudy:
                              f"(radius {self.plug_radius} mm)")
         if self.min_steps < 1 or not self.penalty > 0:
             raise InputError("need min_steps >= 1 and penalty > 0")
+        if not (isinstance(self.cycles, int) and self.cycles >= 1):
+            raise InputError(f"cycles must be a whole number >= 1 of loading ramps, got {self.cycles}")
         if not (self.hold_time >= 0 and np.isfinite(self.hold_time)):
             raise InputError(f"hold_time must be >= 0 s, got {self.hold_time}")
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
@@ -195,22 +202,28 @@ class IndentationStudy:
         return self.indentation_depth / (self.rate / 60.0)
 
     @property
+    def loading_time(self) -> float:
+        """s, from touching to the end of the last ramp down (2 cycles - 1 ramps)."""
+        return (2 * self.cycles - 1) * self.ramp_time
+
+    @property
     def end_time(self) -> float:
-        """s, the end of the ramp and of the hold after it."""
-        return self.ramp_time + self.hold_time
+        """s, the end of the ramps and of the hold after them."""
+        return self.loading_time + self.hold_time
 
     @property
     def output_times(self) -> list[float]:
-        """s, the times of the XDMF fields besides t = 0: OUTPUT_FRACTIONS of the ramp, then
+        """s, the times of the XDMF fields besides t = 0: OUTPUT_FRACTIONS of each ramp, then
         HOLD_OUTPUT_FRACTIONS of the hold."""
-        ramp = [self.ramp_time * f for f in OUTPUT_FRACTIONS]
-        return ramp + ([self.ramp_time + self.hold_time * f for f in HOLD_OUTPUT_FRACTIONS] if self.hold_time else [])
+        ramps = [self.ramp_time * (k + f) for k in range(2 * self.cycles - 1) for f in OUTPUT_FRACTIONS]
+        hold = [self.loading_time + self.hold_time * f for f in HOLD_OUTPUT_FRACTIONS] if self.hold_time else []
+        return ramps + hold
 
     def max_step(self, t: float) -> float:
-        """s, the largest time step at time t: ramp time / min_steps on the ramp, hold time /
+        """s, the largest time step at time t: ramp time / min_steps on the ramps, hold time /
         min_steps in the hold (the step grows there only as fast as Newton allows)."""
         ramp_step = self.ramp_time / self.min_steps
-        return ramp_step if t < self.ramp_time * (1 - 1e-12) else max(ramp_step, self.hold_time / self.min_steps)
+        return ramp_step if t < self.loading_time * (1 - 1e-12) else max(ramp_step, self.hold_time / self.min_steps)
 
 
 class Indenter:
@@ -238,7 +251,7 @@ class Indenter:
         return (0.0, 0.0, self.study.indenter_radius - self.indentation(max(t, 0.0)))
 
     def indentation(self, t: float) -> float:
-        """mm travelled since touching, at time t (s).
+        """mm below the touch point at time t (s): down the ramps, up between them (cycles).
 
         Args:
             t: time (s) since touching.
@@ -246,7 +259,12 @@ class Indenter:
         Returns:
             The indentation (mm), at most the study's indentation_depth.
         """
-        return min(self.study.rate / 60.0 * t, self.study.indentation_depth)
+        study = self.study
+        if t >= study.loading_time:
+            return study.indentation_depth
+        ramp, within = divmod(t, study.ramp_time)
+        down = min(study.rate / 60.0 * within, study.indentation_depth)
+        return down if int(ramp) % 2 == 0 else study.indentation_depth - down
 
 
 @dataclass
@@ -422,7 +440,7 @@ def _phases_since(before: dict, now: dict, comm) -> dict:
 
 
 # Settings that do not change the free-swollen state (the indenter is not there yet)
-LOADING_SETTINGS = ("rate", "indentation_depth", "hold_time", "penalty", "augmentations", "penetration_tolerance",
+LOADING_SETTINGS = ("rate", "indentation_depth", "cycles", "hold_time", "penalty", "augmentations", "penetration_tolerance",
                     "min_steps",
                     "factorisation_lag", "factorisation_reuse", "extrapolate", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
