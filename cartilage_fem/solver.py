@@ -232,7 +232,8 @@ class NewtonSolver:
             = m, only after a GMRES solve that took more than m iterations or failed: one
             factorisation then serves several solves and steps. Either way the Newton iterates
             are those of exact solves, and a solve that fails after reusing a factorisation is
-            repeated from its initial guess with a new one at every iteration.
+            repeated from its initial guess with a new one at every iteration, as is the solve
+            after it (e.g. the same step's again, after its drained set changed).
 
     Attributes:
         splits: the MixedSplits given to the fieldsplit preconditioner, or None.
@@ -257,6 +258,7 @@ class NewtonSolver:
         self.factorisations = 0  # of the preconditioner's matrix, when factorisations are reused
         self.prefix = prefix
         self._reuse_allowed = reuses  # False while a failed solve is repeated
+        self._reuse_failed = False  # the last solve failed with a reused factorisation
         self._jacobians, self._reused = 0, False  # in the current solve (see _solve)
         self.assembled_jacobians = 0
         options = merged_options(prefix, {**KRYLOV_ON_A_FACTORISATION, **(petsc_options or {})} if reuses
@@ -431,6 +433,9 @@ class NewtonSolver:
         """
         if not self._reuse_allowed:
             return self._solve()
+        if self._reuse_failed:  # the solve after a failed one factorises at every iteration
+            self._reuse_failed = False
+            return self._solve_without_reuse()
         initial = self._w.x.array.copy()
         first = self._solve()
         if first.converged or not self._reused:
@@ -438,13 +443,17 @@ class NewtonSolver:
         logger.debug("Newton with reused factorisations failed (%s): again with one per iteration",
                      snes_reason_name(first.reason))
         self._w.x.array[:] = initial
-        self._reuse_allowed = False
-        try:
-            second = self._solve()
-        finally:
-            self._reuse_allowed = True
+        self._reuse_failed = True
+        second = self._solve_without_reuse()
         return NewtonResult(second.converged, first.iterations + second.iterations, second.reason,
                             second.residuals, second.limited, first.jacobians + second.jacobians)
+
+    def _solve_without_reuse(self) -> NewtonResult:
+        self._reuse_allowed = False
+        try:
+            return self._solve()
+        finally:
+            self._reuse_allowed = True
 
     def _solve(self) -> NewtonResult:
         self._jacobians, self._reused = 0, False  # _reused: an iteration kept an old factorisation

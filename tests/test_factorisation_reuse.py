@@ -80,12 +80,19 @@ def test_a_ramp_keeps_newtons_history_with_fewer_factorisations(comm):
 def test_a_solve_whose_reused_factorisation_fails_is_repeated_with_new_ones(comm):
     # GMRES limited to 2 iterations cannot solve the second Newton system with the first
     # iteration's factorisation: the solve fails, and is repeated from its initial guess with a
-    # factorisation at every iteration (then 1 GMRES iteration each), taking Newton's path.
+    # factorisation at every iteration (then 1 GMRES iteration each), taking Newton's path; so
+    # is the next solve (here of the converged state again: one forced iteration).
     _, newton = one_large_step(comm, None)
     problem, result = one_large_step(comm, 1000, ksp_max_it=2)
     assert result.converged
     assert result.iterations > newton.iterations
     np.testing.assert_allclose(result.residuals, newton.residuals, rtol=1e-6, atol=1e-10 * newton.residuals[0])
+    # the next solve factorises at every iteration too, the one after it reuses again
+    for fresh in (True, False):
+        before = problem.newton.factorisations
+        again = problem.solve()
+        assert again.converged
+        assert (problem.newton.factorisations - before == again.jacobians) is fresh
 
 
 @pytest.mark.parametrize("reuse, lag, message", [(0, 1, "factorisation_reuse"), (-3, 1, "factorisation_reuse"),
