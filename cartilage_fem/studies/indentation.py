@@ -227,7 +227,8 @@ class IndentationStudy:
 
 
 class Indenter:
-    """The sphere moving down at the study's speed, from touching the swollen surface at t = 0.
+    """The indenter (a sphere, or a flat punch) moving at the study's speed from touching the swollen
+    surface at t = 0: down, and with cycles back up to the touch point and down again.
 
     Its path is relative to where it touches: once swelling is done, run_study places the
     contact term's origin on the swollen surface and engages it.
