@@ -25,6 +25,7 @@ from cartilage_fem.studies.config import load_config, resolved
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
 from cartilage_fem.studies.sweep import load_sweep, run_sweep
+from cartilage_fem.studies.unconfined_compression import UnconfinedCompressionStudy, run_unconfined_compression
 
 logger = logging.getLogger(__name__)
 
@@ -37,8 +38,12 @@ def run(args) -> int:
     domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
     write_json(config.directory / "config.json", resolved(config), comm)
     for study in config.studies:
-        run_study(study, config.directory / f"rate_{study.rate:g}", comm, domain=domain,
-                  resume=config.resume or args.resume, swollen_cache=config.swollen_cache, vtx=config.vtx)
+        out = config.directory / f"rate_{study.rate:g}"
+        if isinstance(study, UnconfinedCompressionStudy):
+            run_unconfined_compression(study, out, comm)
+        else:
+            run_study(study, out, comm, domain=domain, resume=config.resume or args.resume,
+                      swollen_cache=config.swollen_cache, vtx=config.vtx)
     return 0
 
 

@@ -27,30 +27,22 @@ for `--hold` s. Lateral surface free-draining; platens frictionless and sealed.
 pressure, fibre strains (cell averages) and the 9 fibre directions (at t = 0), and
 `history.csv` with the platen force per step; `summary.json` compares the rates.
 
-Run: `python demos/unconfined_compression_rates.py` (add `mpiexec -n N` in front for N ranks).
+Run: `python demos/unconfined_compression_rates.py` (add `mpiexec -n N` in front for N ranks),
+or from its configuration: `cartilage-fem run demos/unconfined_compression_rates.toml`.
 """
 
 import argparse
 import json
 import logging
-import time
 from pathlib import Path
 
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
 from mpi4py import MPI
 
-from cartilage_fem.boundary_conditions import ramp
-from cartilage_fem.materials.composition import Composition, depth_from_coordinate
-from cartilage_fem.materials.fibres import FibreNetwork
-from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
-from cartilage_fem.materials.frpves import FRPVESMaterial
-from cartilage_fem.geometry.quarter_cylinder import quarter_cylinder
 from cartilage_fem.materials.parameters import TABLE_1, parse_overrides
-from cartilage_fem.problem import BiphasicProblem, Discretisation
-from cartilage_fem.swelling import swell_to_equilibrium
-from cartilage_fem.time_stepping import TimeStepping, run
-from cartilage_fem.studies.unconfined_compression import free_swelling, unconfined_compression
+from cartilage_fem.studies.unconfined_compression import UnconfinedCompressionStudy, run_unconfined_compression
 
 
 def parse_args(argv=None):
@@ -75,53 +67,17 @@ def parse_args(argv=None):
     return args
 
 
-def compress(args, rate, log):
-    comm = MPI.COMM_WORLD
-    domain = quarter_cylinder(comm, args.radius, args.height, args.element_size)
-    depth = depth_from_coordinate(domain.mesh, surface=args.height, bone=0.0)
-    degree = Discretisation().quadrature_degree
-    material = FRPVESMaterial(Composition.from_depth(depth, degree), FibreNetwork.arcade(depth), args.parameters)
-    ramp_time = args.strain / rate
-    problem = BiphasicProblem(domain, material, material.permeability(),
-                              unconfined_compression(ramp(-args.strain * args.height, ramp_time)))
-    log(f"rate {rate:g}/s: {domain.mesh.topology.index_map(3).size_global} cells; free swelling")
-    swelling = swell_to_equilibrium(problem, free_swelling(), tolerance=1e-6)
-    log(f"  swollen: J in [{swelling.volume_ratio_range[0]:.4f}, {swelling.volume_ratio_range[1]:.4f}]")
-
-    out = args.out / f"rate_{rate:g}"
-    xdmf = XDMFSeries(out / "solution.xdmf", problem, static_fields=material.fibres.directions)
-    xdmf.write(0.0)
-    history = ScalarHistory(out / "history.csv", ["t_s", "strain", "force_N", "newton_iterations"], comm)
-    swollen_force = problem.boundary_force("top", 2)
-
-    def record(info):
-        history.append(t_s=info.t, strain=args.strain * min(info.t / ramp_time, 1.0),
-                       force_N=problem.boundary_force("top", 2) - swollen_force,
-                       newton_iterations=info.newton_iterations)
-        if info.is_output_time:
-            xdmf.write(info.t)
-
-    dt = ramp_time / args.steps
-    t_end = ramp_time + args.hold
-    outputs = [ramp_time * k / 5 for k in range(1, 6)] + ([t_end] if args.hold else [])
-    start = time.perf_counter()
-    steps = run(problem, t_end, TimeStepping(dt_initial=dt, dt_max=lambda t: dt if t < ramp_time else 10 * dt),
-                output_times=outputs, on_step=record)
-    xdmf.close()
-    history.close()
-    forces = [row["force_N"] for row in history.rows]
-    return {"rate_per_s": rate, "ramp_time_s": ramp_time, "steps": len(steps),
-            "newton_iterations_per_step": sum(s.newton_iterations for s in steps) / len(steps),
-            "wall_time_s": time.perf_counter() - start,
-            "peak_force_N (quarter plug)": float(min(forces)),  # compression is negative
-            "final_force_N": float(forces[-1])}
-
-
 def main(argv=None):
     args = parse_args(argv)
     configure_logging()
     log = logging.getLogger("cartilage_fem.demos").info
-    results = [compress(args, rate, log) for rate in sorted(args.rates)]
+    results = []
+    for rate in sorted(args.rates):
+        study = UnconfinedCompressionStudy(rate=rate, radius=args.radius, height=args.height,
+                                           element_size=args.element_size, strain=args.strain, hold_time=args.hold,
+                                           steps=args.steps, parameters=args.parameters)
+        summary = run_unconfined_compression(study, args.out / f"rate_{rate:g}", MPI.COMM_WORLD)
+        results.append({k: v for k, v in summary.items() if k not in ("study", "complete")})
     slow, fast = results[0], results[-1]
     summary = {"runs": results, "fast_over_slow_peak_force": fast["peak_force_N (quarter plug)"]
                / slow["peak_force_N (quarter plug)"]}

@@ -53,3 +53,29 @@ def test_demo_writes_swelling_fibres_and_rate_effect(comm, tmp_path):
     assert osmotic.max() > 0.5 * bounds[1]  # the deep tissue is nearly at the bone's value
     assert np.allclose(np.linalg.norm(fibre, axis=1), 1.0)
     assert axial.max() < 0 < lateral.min()  # 10 % platen compression: shorter along z, longer across
+
+
+def test_the_demo_runs_from_its_configuration(comm, tmp_path):
+    # demos/unconfined_compression_rates.toml with the small settings of the test above, through
+    # `cartilage-fem run`: the same fast-over-slow force ratio (measured 10.051 with this mesh)
+    # and the resolved configuration beside the results.
+    import json
+
+    from cartilage_fem.cli import main as cli
+
+    text = (DEMO.with_suffix(".toml")).read_text()
+    for old, new in (("radius = 0.75", "radius = 0.5"), ("height = 1.0 ", "height = 0.5 "),
+                     ("element_size = 0.2 ", "element_size = 0.25"), ("steps = 10", "steps = 2"),
+                     ('directory = "../results/unconfined_compression_rates"', 'directory = "out"')):
+        assert old in text, old
+        text = text.replace(old, new)
+    config = tmp_path / "unconfined.toml"
+    if comm.rank == 0:
+        config.write_text(text)
+    comm.barrier()
+    assert cli(["run", str(config)]) == 0
+    peaks = [json.loads((tmp_path / "out" / f"rate_{r}" / "summary.json").read_text())["peak_force_N (quarter plug)"]
+             for r in ("0.001", "0.1")]
+    assert peaks[1] / peaks[0] == pytest.approx(10.05, rel=0.01)
+    resolved = json.loads((tmp_path / "out" / "config.json").read_text())
+    assert resolved["study"]["kind"] == "unconfined_compression" and resolved["study"]["element_size"] == 0.25

@@ -1,7 +1,9 @@
 """Indentation studies from a TOML file: the mesh, material, damage, loading, solver and outputs in
 one place, every key checked before any mesh is built::
 
-    [study]                 # IndentationStudy's settings, and the rates to run (mm/min)
+    [study]                 # IndentationStudy's settings, and the rates to run (mm/min);
+                            # kind = "unconfined_compression" for that study instead
+                            # (UnconfinedCompressionStudy's settings, rates in 1/s, no [damage])
     rates = [5, 15, 60, 120]
     level = "coarse"        # or mesh = "my_plug.msh" (facet groups bottom, top, lateral, symmetry_x/y)
     [material]              # any Table 1 parameter (FRPVESParameters), e.g. E1 = 5.0
@@ -33,6 +35,11 @@ from cartilage_fem.log import LOG_LEVELS
 from cartilage_fem.materials.damage import DamageParameters
 from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.studies.indentation import PAPER_RATES, IndentationStudy
+from cartilage_fem.studies.unconfined_compression import UnconfinedCompressionStudy
+
+# [study] kind: what the configuration runs
+STUDY_KINDS = ("indentation", "unconfined_compression")
+UNCONFINED_RATES = (0.001, 0.1)  # 1/s, demos/unconfined_compression_rates.py
 
 STUDY_KEYS = [f.name for f in fields(IndentationStudy) if f.name not in ("rate", "parameters", "damage")]
 OUTPUT_DEFAULTS = {"directory": "results/indentation", "swollen_cache": "", "resume": False, "log_level": "INFO",
@@ -89,6 +96,11 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
         if not isinstance(value, dict):
             raise InputError(f"[{name}] must be a table of keys, got {value!r}")
     study = dict(data.get("study", {}))
+    kind = study.pop("kind", "indentation")
+    if kind not in STUDY_KINDS:
+        raise InputError(f"study.kind = {kind!r}; allowed: {list(STUDY_KINDS)}")
+    if kind == "unconfined_compression":
+        return _parse_unconfined_compression(data, study, base)
     rates = study.pop("rates", list(PAPER_RATES))
     mesh = study.pop("mesh", None)
     if not isinstance(rates, list) or not rates or not all(_is_number(r) for r in rates):
@@ -114,9 +126,36 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
                        output["resume"], output["log_level"].upper(), output["vtx"])
 
 
+def _parse_unconfined_compression(data: dict, study: dict, base: Path) -> StudyConfig:
+    """[study] kind = "unconfined_compression": studies.unconfined_compression's study at each of
+    its strain rates (1/s); [material] as for indentation; [output] directory and log_level."""
+    if "damage" in data:
+        raise InputError("[damage]: the unconfined-compression study has no damage; remove the table")
+    rates = study.pop("rates", list(UNCONFINED_RATES))
+    if not isinstance(rates, list) or not rates or not all(_is_number(r) for r in rates):
+        raise InputError(f"study.rates must be a non-empty list of strain rates in 1/s, got {rates!r}")
+    allowed = {f.name: f for f in fields(UnconfinedCompressionStudy) if f.name not in ("rate", "parameters")}
+    settings = _checked("study", study, allowed)
+    material = _build("material", FRPVESParameters, data.get("material", {}), TABLE_1)
+    try:
+        studies = [UnconfinedCompressionStudy(rate=float(rate), parameters=material, **settings) for rate in rates]
+    except InputError as error:
+        raise InputError(f"[study]: {error}") from None
+    defaults = {"directory": "results/unconfined_compression", "log_level": "INFO"}
+    output = {**defaults, **_checked("output", data.get("output", {}), defaults)}
+    if output["log_level"].upper() not in LOG_LEVELS:
+        raise InputError(f"output.log_level = {output['log_level']!r}; allowed: {list(LOG_LEVELS)}")
+    return StudyConfig(studies, None, base / output["directory"], None, False, output["log_level"].upper())
+
+
 def resolved(config: StudyConfig) -> dict:
     """The whole configuration with every default filled in (JSON-writable)."""
     first = config.studies[0]
+    if isinstance(first, UnconfinedCompressionStudy):
+        study = {k: v for k, v in dataclasses.asdict(first).items() if k not in ("rate", "parameters")}
+        return {"study": {"kind": "unconfined_compression", "rates": [s.rate for s in config.studies], **study},
+                "material": dataclasses.asdict(first.parameters),
+                "output": {"directory": str(config.directory), "log_level": config.log_level}}
     study = {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
     study.update(rates=[s.rate for s in config.studies], mesh=None if config.mesh is None else str(config.mesh))
     return {"study": study, "material": dataclasses.asdict(first.parameters),

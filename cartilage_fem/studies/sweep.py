@@ -36,7 +36,7 @@ import numpy as np
 from cartilage_fem.errors import ConvergenceError, InputError
 from cartilage_fem.io import write_json
 from cartilage_fem.studies.config import StudyConfig, parse_config, read_toml, resolved
-from cartilage_fem.studies.indentation import run_study
+from cartilage_fem.studies.indentation import IndentationStudy, run_study
 from cartilage_fem.studies.indentation_report import (
     comparison_table,
     damage_depth_curve,
@@ -110,6 +110,8 @@ def parse_sweep(data: dict, base: Path = Path(".")) -> Sweep:
             raise InputError(f"sweep.{key} = {values!r}: a value is repeated")
     keys = tuple(grid)
     base_config = parse_config(data, base)  # the configuration without the sweep must be valid too
+    if not isinstance(base_config.studies[0], IndentationStudy):
+        raise InputError("[sweep]: sweeps run indentation studies (study.kind = \"indentation\")")
     cases = []
     for combination in itertools.product(*(grid[key] for key in keys)):
         values = dict(zip(keys, combination))

@@ -4,16 +4,33 @@ Quarter model (geometry.quarter_cylinder): symmetry planes x = 0 and y = 0, the 
 holds u_z = 0, the top platen prescribes u_z; both platens are frictionless and sealed, and the
 lateral surface is free and free-draining.
 
-`ArmstrongTest`, `armstrong_problem` and `platen_forces` build and run the peer benchmark of
+`UnconfinedCompressionStudy` and `run_unconfined_compression` are the full model's study
+(demos/unconfined_compression_rates.py, `[study] kind = "unconfined_compression"` in a
+configuration). `ArmstrongTest`, `armstrong_problem` and `platen_forces` build and run the peer benchmark of
 Armstrong, Lai & Mow (1984) (benchmarks/unconfined_compression.py, tests/test_unconfined_compression.py):
 a linear biphasic cylinder ramped to a small strain and held.
 """
 
-from dataclasses import dataclass
+import logging
+import time
+from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
 from cartilage_fem import boundary_conditions as bc
+from cartilage_fem.errors import InputError
+from cartilage_fem.geometry.quarter_cylinder import quarter_cylinder
+from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.materials.composition import Composition, depth_from_coordinate
+from cartilage_fem.materials.fibres import FibreNetwork
+from cartilage_fem.materials.frpves import FRPVESMaterial
+from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
+from cartilage_fem.problem import BiphasicProblem, Discretisation
+from cartilage_fem.swelling import swell_to_equilibrium
+from cartilage_fem.time_stepping import TimeStepping, run
+
+logger = logging.getLogger(__name__)
 
 
 def supports() -> list:
@@ -140,3 +157,96 @@ def platen_forces(problem, times: np.ndarray) -> tuple[np.ndarray, list]:
     history = run(problem, times[-1], stepping, output_times=times,
                   on_step=lambda info: forces.append(-4.0 * problem.boundary_force("top", 2)))
     return np.array(forces), history
+
+
+@dataclass(frozen=True)
+class UnconfinedCompressionStudy:
+    """One rate of unconfined compression of a FRPVES plug (demos/unconfined_compression_rates).
+
+    The full model without damage: the quarter cylinder swells freely in 0.15 M saline, then the
+    top platen, touching the swollen top, moves down by `strain` of the height at `rate` and holds.
+
+    Attributes:
+        rate: the platen's strain rate (1/s).
+        radius, height: the plug (mm).
+        element_size: of the tetrahedra (mm).
+        strain: the platen's travel, a fraction of the height, in (0, 0.5).
+        hold_time: after the ramp (s).
+        steps: time steps on the ramp (at most; the hold takes steps of 10 x the ramp's).
+        parameters: Table 1.
+
+    Raises:
+        InputError: a rate, size or step count not > 0, a strain outside (0, 0.5), a hold < 0.
+    """
+
+    rate: float = 0.001
+    radius: float = 0.75
+    height: float = 1.0
+    element_size: float = 0.2
+    strain: float = 0.1
+    hold_time: float = 0.0
+    steps: int = 10
+    parameters: FRPVESParameters = TABLE_1
+
+    def __post_init__(self):
+        if not (self.rate > 0 and self.radius > 0 and self.height > 0 and self.element_size > 0):
+            raise InputError("unconfined compression needs rate, radius, height and element_size > 0, got "
+                             f"{self.rate}, {self.radius}, {self.height}, {self.element_size}")
+        if not 0 < self.strain < 0.5 or self.steps < 1 or not self.hold_time >= 0:
+            raise InputError(f"unconfined compression needs 0 < strain < 0.5, steps >= 1 and hold_time >= 0, got "
+                             f"{self.strain}, {self.steps}, {self.hold_time}")
+
+    @property
+    def ramp_time(self) -> float:
+        """s, the platen's travel."""
+        return self.strain / self.rate
+
+
+def run_unconfined_compression(study: UnconfinedCompressionStudy, out: Path, comm) -> dict:
+    """Swell, compress and write solution.xdmf (with the fibre directions), history.csv (the
+    platen force per step, from the swollen state's) and summary.json into out.
+
+    Returns:
+        The summary: steps, Newton iterations per step, wall time, and the peak and final platen
+        forces of the quarter plug (N, negative: compression).
+    """
+    domain = quarter_cylinder(comm, study.radius, study.height, study.element_size)
+    depth = depth_from_coordinate(domain.mesh, surface=study.height, bone=0.0)
+    material = FRPVESMaterial(Composition.from_depth(depth, Discretisation().quadrature_degree),
+                              FibreNetwork.arcade(depth), study.parameters)
+    problem = BiphasicProblem(domain, material, material.permeability(),
+                              unconfined_compression(bc.ramp(-study.strain * study.height, study.ramp_time)))
+    logger.info("unconfined compression at %g/s: %d cells; free swelling", study.rate,
+                domain.mesh.topology.index_map(3).size_global)
+    swelling = swell_to_equilibrium(problem, free_swelling(), tolerance=1e-6)
+    logger.info("  swollen: J in [%.4f, %.4f]", *swelling.volume_ratio_range)
+
+    out = Path(out)
+    xdmf = XDMFSeries(out / "solution.xdmf", problem, static_fields=material.fibres.directions)
+    xdmf.write(0.0)
+    history = ScalarHistory(out / "history.csv", ["t_s", "strain", "force_N", "newton_iterations"], comm)
+    swollen_force = problem.boundary_force("top", 2)
+
+    def record(info):
+        history.append(t_s=info.t, strain=study.strain * min(info.t / study.ramp_time, 1.0),
+                       force_N=problem.boundary_force("top", 2) - swollen_force,
+                       newton_iterations=info.newton_iterations)
+        if info.is_output_time:
+            xdmf.write(info.t)
+
+    dt = study.ramp_time / study.steps
+    t_end = study.ramp_time + study.hold_time
+    outputs = [study.ramp_time * k / 5 for k in range(1, 6)] + ([t_end] if study.hold_time else [])
+    start = time.perf_counter()
+    steps = run(problem, t_end, TimeStepping(dt_initial=dt, dt_max=lambda t: dt if t < study.ramp_time else 10 * dt),
+                output_times=outputs, on_step=record)
+    xdmf.close()
+    history.close()
+    forces = [row["force_N"] for row in history.rows]
+    summary = {"study": asdict(study), "rate_per_s": study.rate, "ramp_time_s": study.ramp_time, "steps": len(steps),
+               "newton_iterations_per_step": sum(s.newton_iterations for s in steps) / len(steps),
+               "wall_time_s": time.perf_counter() - start,
+               "peak_force_N (quarter plug)": float(min(forces)),  # compression is negative
+               "final_force_N": float(forces[-1]), "complete": True}
+    write_json(out / "summary.json", summary, comm)
+    return summary
