@@ -12,7 +12,6 @@ times; the XDMF/HDF5 files are not kept in benchmarks/measured, so run it on the
 
 import argparse
 import sys
-from pathlib import Path
 
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
 from cartilage_fem.studies.indentation_report import find_rate_dirs, read_fields, read_rate

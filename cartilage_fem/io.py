@@ -156,7 +156,7 @@ class VTXSeries:
         self._contacts = [(term, fem.Function(self.p.function_space, name=name))
                           for term, name in zip(problem.contacts, names)]
         tail = "" if resumed_from is None else f"_from_{resumed_from:.6g}s"
-        self.paths = [path.with_name(f"{path.name}_displacement{tail}.bp"), path.with_name(f"{path.name}_pressure{tail}.bp")]
+        self.paths = [path.with_name(f"{path.name}_{field}{tail}.bp") for field in ("displacement", "pressure")]
         self._writers = [io.VTXWriter(msh.comm, self.paths[0], [self.u], engine="BP4"),
                          io.VTXWriter(msh.comm, self.paths[1], [self.p, *(f for _, f in self._contacts)],
                                       engine="BP4")]

@@ -56,9 +56,11 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"study": {"factorisation_reuse": 0}}, r"factorisation_reuse must be >= 1 Krylov iteration, got 0"),
     ({"study": 5}, r"\[study\] must be a table of keys, got 5"),
     ({"study": {"kind": "shear"}}, r"study.kind = 'shear'; allowed: \['indentation', 'unconfined_compression'\]"),
-    ({"study": {"kind": "unconfined_compression"}, "damage": {}}, r"\[damage\]: the unconfined-compression study has no damage"),
+    ({"study": {"kind": "unconfined_compression"}, "damage": {}},
+     r"\[damage\]: the unconfined-compression study has no damage"),
     ({"study": {"kind": "unconfined_compression", "level": "5k"}}, r"unknown key study.level; allowed: \["),
-    ({"study": {"kind": "unconfined_compression", "strain": 0.7}}, r"\[study\]: unconfined compression needs 0 < strain < 0.5"),
+    ({"study": {"kind": "unconfined_compression", "strain": 0.7}},
+     r"\[study\]: unconfined compression needs 0 < strain < 0.5"),
 ])
 def test_a_bad_configuration_is_refused_naming_the_key(data, message, tmp_path):
     with pytest.raises(InputError, match=message):

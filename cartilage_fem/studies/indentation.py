@@ -441,8 +441,8 @@ def _phases_since(before: dict, now: dict, comm) -> dict:
 
 
 # Settings that do not change the free-swollen state (the indenter is not there yet)
-LOADING_SETTINGS = ("rate", "indentation_depth", "cycles", "hold_time", "penalty", "augmentations", "penetration_tolerance",
-                    "min_steps",
+LOADING_SETTINGS = ("rate", "indentation_depth", "cycles", "hold_time", "penalty", "augmentations",
+                    "penetration_tolerance", "min_steps",
                     "factorisation_lag", "factorisation_reuse", "extrapolate", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
