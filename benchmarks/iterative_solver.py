@@ -59,7 +59,7 @@ def run_case(level: str, solver: str, mode: str, steps: int, cache: Path) -> dic
     comm = MPI.COMM_WORLD
     PETSc.Log.begin()
     cell_type = "hexahedron" if level.startswith("l") else "tetrahedron"
-    study = IndentationStudy(level=level, cell_type=cell_type, linear_solver=solver)
+    study = IndentationStudy(level=level, cell_type=cell_type, linear_solver=solver, factorisation_lag=1)  # plain LU
     start = time.perf_counter()
     setup = build(study, comm)
     problem = setup.problem

@@ -32,7 +32,7 @@ def main(argv=None):
     parser.add_argument("--level", default="coarse")
     args = parser.parse_args(argv)
     comm = MPI.COMM_WORLD
-    problem = build(IndentationStudy(level=args.level), comm).problem
+    problem = build(IndentationStudy(level=args.level, factorisation_lag=1), comm).problem  # plain LU
     jacobian, bcs = problem.newton.jacobian, problem.dirichlet
     A = assemble_matrix(jacobian, bcs=bcs)
     A.assemble()
