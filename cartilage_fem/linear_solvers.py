@@ -17,11 +17,11 @@ from cartilage_fem.parallel import global_sum
 # GMRES on the current Jacobian, preconditioned by an earlier LU factorisation (NewtonSolver's
 # factorisation_lag and factorisation_reuse), to 1e-10: within a step the Jacobian changes
 # little, so a few Krylov iterations replace a new LU, and the Newton iterates are those of exact
-# solves to that tolerance. At most 50 iterations: beyond them a new factorisation costs less
-# (one takes as long as ~50 GMRES iterations on the layered plug r1 and ~25 on the coarse plug),
-# and a solve that fails is repeated with one (NewtonSolver); where the Jacobian jumps between
-# Newton iterates (contact engaging over large steps, r1 at 5 mm/min) 200 iterations still failed.
-KRYLOV_ON_A_FACTORISATION = {"ksp_type": "gmres", "ksp_gmres_restart": 50, "ksp_max_it": 50, "ksp_rtol": 1.0e-10}
+# solves to that tolerance. A solve that fails is repeated with new factorisations (NewtonSolver),
+# which costs a whole Newton solve: so GMRES may take up to 200 iterations first. (With 50 the
+# shallow coarse-plug run repeated solves that 200 had finished; where the Jacobian jumps between
+# Newton iterates, as on r1 at 5 mm/min with the contact engaging over large steps, both fail.)
+KRYLOV_ON_A_FACTORISATION = {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10}
 
 
 LINEAR_SOLVERS = ("lu", "fieldsplit")

@@ -45,9 +45,12 @@ def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_pat
     assert rows["t_s"].size == summary["steps"]
     assert rows["t_s"][-1] == pytest.approx(study.ramp_time)
     assert (tmp_path / "solution.xdmf").exists() and (tmp_path / "checkpoint" / "meta.json").exists()
-    # what the run cost: Newton's method assembles a Jacobian per iteration (none rejected here),
-    # and the assemblies are phases inside Newton's
-    assert summary["jacobians"] == summary["total_newton_iterations"] + summary["rejected_newton_iterations"]
+    # what the run cost: a Jacobian per Newton iteration (one more for a solve that failed in its
+    # linear solve and was repeated), fewer LU factorisations (the default lag 3), and the
+    # assemblies are phases inside Newton's
+    iterations = summary["total_newton_iterations"] + summary["rejected_newton_iterations"]
+    assert iterations <= summary["jacobians"] <= iterations + summary["steps"]
+    assert 0 < summary["factorisations"] < summary["jacobians"]
     phases = summary["phase_seconds"]
     assert phases["free swelling"] > 0
     assert 0 < phases["Jacobian assembly"] + phases["residual assembly"] < phases["Newton"] < summary["wall_time_s"]
