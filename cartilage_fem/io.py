@@ -60,6 +60,20 @@ class CellAverage:
         return self.function
 
 
+def _make_directory(directory: Path, comm) -> None:
+    """Create directory on rank 0 before any rank writes into it (collective)."""
+    if comm.rank == 0:
+        directory.mkdir(parents=True, exist_ok=True)
+    comm.barrier()
+
+
+def _contact_pressures(problem, space) -> list:
+    """(contact term, Function in space) for each of the problem's contacts, named
+    contact_pressure, contact_pressure_1, ... for output."""
+    names = ["contact_pressure" + ("" if i == 0 else f"_{i}") for i in range(len(problem.contacts))]
+    return [(term, fem.Function(space, name=name)) for term, name in zip(problem.contacts, names)]
+
+
 class XDMFSeries:
     """u (P1 interpolation), p, the contact pressure of each contact (P1, zero off its face) and the
     material's output fields (cell averages), into one .xdmf/.h5 pair.
@@ -77,9 +91,7 @@ class XDMFSeries:
     def __init__(self, path: str | Path, problem, static_fields=(), append: bool = False):
         self.path = Path(path).with_suffix(".xdmf")
         msh = problem.domain.mesh
-        if msh.comm.rank == 0:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-        msh.comm.barrier()
+        _make_directory(self.path.parent, msh.comm)
         cell = msh.basix_cell()
         self.u = fem.Function(fem.functionspace(msh, basix.ufl.element("Lagrange", cell, 1, shape=(3,))),
                               name="displacement")
@@ -89,9 +101,7 @@ class XDMFSeries:
         degree = problem.discretisation.quadrature_degree
         self._averages = [CellAverage(expr, msh, name, degree)
                           for name, expr in problem.solid.output_fields(problem.deformation_gradient).items()]
-        names = ["contact_pressure" + ("" if i == 0 else f"_{i}") for i in range(len(problem.contacts))]
-        self._contacts = [(term, fem.Function(self.p.function_space, name=name))
-                          for term, name in zip(problem.contacts, names)]
+        self._contacts = _contact_pressures(problem, self.p.function_space)
         self._static = [] if append else list(static_fields)
         self._file = io.XDMFFile(msh.comm, str(self.path), "a" if append else "w")
         if not append:
@@ -146,15 +156,11 @@ class VTXSeries:
     def __init__(self, path: str | Path, problem, resumed_from: float | None = None):
         path = Path(path)
         msh = problem.domain.mesh
-        if msh.comm.rank == 0:
-            path.parent.mkdir(parents=True, exist_ok=True)
-        msh.comm.barrier()
+        _make_directory(path.parent, msh.comm)
         self._problem = problem
         self.u = fem.Function(problem.W.sub(0).collapse()[0], name="displacement")
         self.p = fem.Function(problem.W.sub(1).collapse()[0], name="fluid_pressure")
-        names = ["contact_pressure" + ("" if i == 0 else f"_{i}") for i in range(len(problem.contacts))]
-        self._contacts = [(term, fem.Function(self.p.function_space, name=name))
-                          for term, name in zip(problem.contacts, names)]
+        self._contacts = _contact_pressures(problem, self.p.function_space)
         tail = "" if resumed_from is None else f"_from_{resumed_from:.6g}s"
         self.paths = [path.with_name(f"{path.name}_{field}{tail}.bp") for field in ("displacement", "pressure")]
         self._writers = [io.VTXWriter(msh.comm, self.paths[0], [self.u], engine="BP4"),

@@ -24,6 +24,25 @@ from cartilage_fem.parallel import global_sum
 KRYLOV_ON_A_FACTORISATION = {"ksp_type": "gmres", "ksp_gmres_restart": 100, "ksp_max_it": 200, "ksp_rtol": 1.0e-10}
 
 
+def check_factorisation_rule(lag: int, reuse: int | None) -> None:
+    """Refuse a rule for when Newton factorises (NewtonSolver's factorisation_lag and
+    factorisation_reuse) that cannot be.
+
+    Args:
+        lag: Newton iterations per factorisation (1: every one).
+        reuse: the most GMRES iterations a kept factorisation may take, or None.
+
+    Raises:
+        InputError: lag < 1, reuse < 1, or both a lag > 1 and a reuse.
+    """
+    if lag < 1:
+        raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {lag}")
+    if reuse is not None and reuse < 1:
+        raise InputError(f"factorisation_reuse must be >= 1 Krylov iteration, got {reuse}")
+    if lag > 1 and reuse is not None:
+        raise InputError("factorisation_lag and factorisation_reuse are two rules for when to factorise: choose one")
+
+
 LINEAR_SOLVERS = ("lu", "fieldsplit")
 SCHUR_FACTORISATIONS = ("diag", "lower", "upper", "full")
 PRESSURE_PRECONDITIONERS = ("ilu", "gamg", "jacobi")

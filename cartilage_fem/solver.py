@@ -17,7 +17,7 @@ from dolfinx.fem.petsc import NonlinearProblem, assemble_jacobian, assemble_matr
 from petsc4py import PETSc
 
 from cartilage_fem.errors import InputError
-from cartilage_fem.linear_solvers import KRYLOV_ON_A_FACTORISATION, MixedSplits
+from cartilage_fem.linear_solvers import KRYLOV_ON_A_FACTORISATION, MixedSplits, check_factorisation_rule
 from cartilage_fem.parallel import all_ranks
 from cartilage_fem.profiling import stage
 
@@ -246,13 +246,7 @@ class NewtonSolver:
     def __init__(self, residual, w, bcs, *, prefix: str, petsc_options=None, jit_options=None,
                  step_limiter: FractionToBoundary | None = None, split_space=None,
                  factorisation_lag: int = 1, factorisation_reuse: int | None = None):
-        if factorisation_lag < 1:
-            raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {factorisation_lag}")
-        if factorisation_reuse is not None and factorisation_reuse < 1:
-            raise InputError(f"factorisation_reuse must be >= 1 Krylov iteration, got {factorisation_reuse}")
-        if factorisation_lag > 1 and factorisation_reuse is not None:
-            raise InputError("factorisation_lag and factorisation_reuse are two rules for when to factorise: "
-                             "choose one")
+        check_factorisation_rule(factorisation_lag, factorisation_reuse)
         self.factorisation_lag, self.factorisation_reuse = factorisation_lag, factorisation_reuse
         reuses = factorisation_lag > 1 or factorisation_reuse is not None
         self.factorisations = 0  # of the preconditioner's matrix, when factorisations are reused
@@ -317,6 +311,12 @@ class NewtonSolver:
         if step_limiter is not None:
             self.snes.setLineSearchPreCheck(step_limiter)
         self._w, self._bcs = w, bcs  # the caller may swap conditions in this list between solves
+
+    @property
+    def reuses_factorisations(self) -> bool:
+        """Does a factorisation serve more than one Newton iteration (factorisation_lag > 1 or
+        factorisation_reuse)? Then `factorisations` counts them."""
+        return self._preconditioner_matrix is not None
 
     @property
     def jacobian(self):

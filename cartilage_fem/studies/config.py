@@ -116,9 +116,7 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
         studies = [dataclasses.replace(base_study, rate=float(rate)) for rate in rates]
     except InputError as error:
         raise InputError(f"[study]: {error}") from None
-    output = {**OUTPUT_DEFAULTS, **_checked("output", data.get("output", {}), OUTPUT_DEFAULTS)}
-    if output["log_level"].upper() not in LOG_LEVELS:
-        raise InputError(f"output.log_level = {output['log_level']!r}; allowed: {list(LOG_LEVELS)}")
+    output = _output(data, OUTPUT_DEFAULTS)
     directory = base / output["directory"]
     cache = output["swollen_cache"]
     swollen_cache = None if cache == "none" else (base / cache if cache else directory / "swollen")
@@ -142,9 +140,7 @@ def _parse_unconfined_compression(data: dict, study: dict, base: Path) -> StudyC
     except InputError as error:
         raise InputError(f"[study]: {error}") from None
     defaults = {"directory": "results/unconfined_compression", "log_level": "INFO"}
-    output = {**defaults, **_checked("output", data.get("output", {}), defaults)}
-    if output["log_level"].upper() not in LOG_LEVELS:
-        raise InputError(f"output.log_level = {output['log_level']!r}; allowed: {list(LOG_LEVELS)}")
+    output = _output(data, defaults)
     return StudyConfig(studies, None, base / output["directory"], None, False, output["log_level"].upper())
 
 
@@ -163,6 +159,14 @@ def resolved(config: StudyConfig) -> dict:
             "output": {"directory": str(config.directory),
                        "swollen_cache": "none" if config.swollen_cache is None else str(config.swollen_cache),
                        "resume": config.resume, "log_level": config.log_level, "vtx": config.vtx}}
+
+
+def _output(data: dict, defaults: dict) -> dict:
+    """The [output] table over its defaults, every key, type and the log level checked."""
+    output = {**defaults, **_checked("output", data.get("output", {}), defaults)}
+    if output["log_level"].upper() not in LOG_LEVELS:
+        raise InputError(f"output.log_level = {output['log_level']!r}; allowed: {list(LOG_LEVELS)}")
+    return output
 
 
 def _is_number(value) -> bool:

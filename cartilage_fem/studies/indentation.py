@@ -29,7 +29,7 @@ from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
 from cartilage_fem.io import ScalarHistory, VTXSeries, XDMFSeries, write_json
-from cartilage_fem.linear_solvers import linear_solver_options
+from cartilage_fem.linear_solvers import check_factorisation_rule, linear_solver_options
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
 from cartilage_fem.materials.damage import Damage, DamageParameters
 from cartilage_fem.materials.fibres import FibreNetwork
@@ -167,8 +167,8 @@ class IndentationStudy:
             raise InputError(f"hold_time must be >= 0 s, got {self.hold_time}")
         if self.augmentations < 0 or not self.penetration_tolerance > 0:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
-        if self.factorisation_lag is not None and self.factorisation_lag < 1:
-            raise InputError(f"the factorisation lag must be >= 1 Newton iteration, got {self.factorisation_lag}")
+        check_factorisation_rule(1 if self.factorisation_lag is None else self.factorisation_lag,
+                                 self.factorisation_reuse)
         Discretisation(quadrature_degree=self.quadrature_degree)  # raises for a degree < 1
         linear_solver_options(self.linear_solver)  # raises for an unknown solver
         if self.depth_from not in DEPTH_SOURCES:
@@ -176,12 +176,8 @@ class IndentationStudy:
         if self.linear_solver != "lu" and self.lag != 1:
             raise InputError("factorisation_lag reuses an LU factorisation: with linear_solver "
                              f"{self.linear_solver!r} set factorisation_lag = 1")
-        if self.factorisation_reuse is not None:
-            if self.factorisation_reuse < 1:
-                raise InputError(f"factorisation_reuse must be >= 1 Krylov iteration, got {self.factorisation_reuse}")
-            if self.factorisation_lag not in (None, 1) or self.linear_solver != "lu":
-                raise InputError("factorisation_reuse reuses an LU factorisation as it sees fit: it needs "
-                                 "linear_solver 'lu' and factorisation_lag 1")
+        if self.factorisation_reuse is not None and self.linear_solver != "lu":
+            raise InputError("factorisation_reuse keeps an LU factorisation: it needs linear_solver 'lu'")
 
     @property
     def footprint_radius(self) -> float:
@@ -644,7 +640,7 @@ class StepRecorder:
     @property
     def factorisations(self) -> int | None:
         """With a reused factorisation, the factorisations so far in the run (before a restart too)."""
-        if self.study.factorisation_reuse is None and self.study.lag == 1:
+        if not self.problem.newton.reuses_factorisations:
             return None
         return self._factorisations_before + self.problem.newton.factorisations
 
