@@ -21,15 +21,16 @@ from mpi4py import MPI
 from cartilage_fem.materials import DamageParameters
 from cartilage_fem.studies.indentation import IndentationStudy, run_study
 from performance_table import table
+from runs import add_study_arguments, swell_once
 
-VARIANT = re.compile(r"lu|lag(\d+)|reuse(\d+)")
+VARIANT = re.compile(r"lu|lag([1-9]\d*)|reuse([1-9]\d*)")
 
 
 def settings(variant: str) -> dict:
     """"lu" -> lag 1; "lag3" -> factorisation_lag 3; "reuse25" -> factorisation_reuse 25."""
     match = VARIANT.fullmatch(variant)
     if match is None:
-        raise argparse.ArgumentTypeError(f"{variant!r}: expected lu, lag<k> or reuse<m>")
+        raise argparse.ArgumentTypeError(f"{variant!r}: expected lu, lag<k> or reuse<m> (k, m >= 1)")
     lag, reuse = match.groups()
     if reuse is not None:
         return {"factorisation_lag": 1, "factorisation_reuse": int(reuse)}
@@ -38,15 +39,15 @@ def settings(variant: str) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--level", default="coarse")
-    parser.add_argument("--rate", type=float, default=120.0, help="mm/min")
-    parser.add_argument("--max-damage-increment", type=float, default=0.1)
-    parser.add_argument("--quadrature-degree", type=int, default=4)
+    add_study_arguments(parser)
     parser.add_argument("--variants", nargs="+", default=["lu", "lag3", "reuse25"], type=str)
     parser.add_argument("--out", type=Path, help="keep the runs here (default: a temporary directory)")
     args = parser.parse_args()
     for variant in args.variants:
-        settings(variant)  # refuse a bad name before any work
+        try:
+            settings(variant)  # refuse a bad name before any work
+        except argparse.ArgumentTypeError as error:
+            parser.error(str(error))
     comm = MPI.COMM_WORLD
     with tempfile.TemporaryDirectory() as tmp:
         out = args.out or Path(tmp)
@@ -54,8 +55,7 @@ def main() -> None:
         base = IndentationStudy(rate=args.rate, level=args.level, damage=damage,
                                 quadrature_degree=args.quadrature_degree)
         cache = out / "swollen"
-        run_study(dataclasses.replace(base, indentation_depth=1e-3, min_steps=1),
-                  out / "swell", comm, swollen_cache=cache)  # swell once, outside the timings
+        swell_once(base, out / "swell", comm, cache)
         runs = {}
         for variant in args.variants:
             study = dataclasses.replace(base, **settings(variant))

@@ -21,6 +21,7 @@ from mpi4py import MPI
 
 from cartilage_fem.materials import DamageParameters
 from cartilage_fem.studies.indentation import IndentationStudy, run_study
+from runs import add_study_arguments, swell_once
 from table import Table
 
 TABLE = Table({
@@ -63,10 +64,7 @@ def measure(study: IndentationStudy, out: Path, cache: Path, comm) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--level", default="coarse")
-    parser.add_argument("--rate", type=float, default=120.0, help="mm/min")
-    parser.add_argument("--max-damage-increment", type=float, default=0.1)
-    parser.add_argument("--quadrature-degree", type=int, default=4)
+    add_study_arguments(parser)
     parser.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
     parser.add_argument("--cache", type=Path, help="free-swollen states (default: a temporary directory)")
     parser.add_argument("--csv", type=Path, help="append the rows to this CSV")
@@ -74,10 +72,8 @@ def main() -> None:
     comm = MPI.COMM_WORLD
     with tempfile.TemporaryDirectory() as tmp:
         cache = args.cache or Path(tmp) / "swollen"
-        # swell once, outside the timings (every variant has the same free-swollen state)
-        run_study(IndentationStudy(rate=args.rate, level=args.level, indentation_depth=1e-3, min_steps=1,
-                                   quadrature_degree=args.quadrature_degree),
-                  Path(tmp) / "swell", comm, swollen_cache=cache)
+        swell_once(IndentationStudy(rate=args.rate, level=args.level, quadrature_degree=args.quadrature_degree),
+                   Path(tmp) / "swell", comm, cache)
         rows = []
         if comm.rank == 0:
             print(f"{args.level} plug, {args.rate:g} mm/min, damage increments <= {args.max_damage_increment}, "
