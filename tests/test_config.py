@@ -97,6 +97,8 @@ def test_a_run_from_a_configuration_is_run_study_with_its_settings(comm, tmp_pat
     run_study(study, tmp_path / "direct", comm, domain=read_gmsh(mesh, comm))
     a, b = history_columns(tmp_path / "direct"), history_columns(tmp_path / "out" / "rate_120")
     for key in ("t_s", "force_N", "collagen_max_damage"):
-        np.testing.assert_allclose(b[key], a[key], rtol=1e-12, atol=1e-14, err_msg=key)
+        # the same computation twice: equal well within the Newton tolerance (snes_rtol 1e-10), not
+        # bitwise (repeated runs differ by ~1e-12, test_cycles)
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-12 * np.abs(a[key]).max(), err_msg=key)
     assert main(["report", str(tmp_path / "out"), "--no-figures"]) == 0
     assert (tmp_path / "out" / "table.md").exists()

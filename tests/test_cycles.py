@@ -2,7 +2,9 @@
 
 References: (1) the single ramp: up to the end of the first ramp a two-cycle run is the same
 computation as the paper's one-ramp run (same steps, the same output times on that ramp), so
-their histories must agree to roundoff. (2) Creep recovery: on the way up the indenter returns
+their histories must agree to well within the Newton tolerance (snes_rtol 1e-10). Not bitwise:
+repeated runs in one process differ by ~1e-12 (measured: 2.4e-12 in the force at full depth,
+once in CI), roundoff that GMRES on a reused factorisation (to 1e-10) does not remove. (2) Creep recovery: on the way up the indenter returns
 to the touch point in one ramp time (0.01 s), while the tissue recovers its swollen shape only
 by drawing fluid back in, over its consolidation time (~1e3 s on this plug, test_hold); so
 before the indenter is back, the surface lags below it and the contact force is exactly zero.
@@ -34,7 +36,8 @@ def test_two_cycles_repeat_the_single_ramp_then_lose_contact_on_the_way_up(comm,
     first = two["t_s"] <= STUDY.ramp_time * (1 + 1e-12)
     assert first.sum() == one["t_s"].size
     for key in ("t_s", "force_N", "contact_radius_mm", "surface_z_on_axis_mm"):
-        np.testing.assert_allclose(two[key][first], one[key], rtol=1e-12, atol=1e-14, err_msg=key)
+        np.testing.assert_allclose(two[key][first], one[key], rtol=1e-9, atol=1e-12 * np.abs(one[key]).max(),
+                                   err_msg=key)
     indenter = Indenter(study)
     np.testing.assert_allclose(two["indentation_mm"], [indenter.indentation(t) for t in two["t_s"]], rtol=1e-12)
     assert two["t_s"][-1] == pytest.approx(3 * STUDY.ramp_time, rel=1e-12)
