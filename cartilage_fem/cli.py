@@ -22,12 +22,18 @@ from cartilage_fem.geometry import read_gmsh, write_dome, write_layered_plug, wr
 from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
 from cartilage_fem.studies.config import load_config, resolved
+from cartilage_fem.studies.confined_compression import ConfinedCompressionStudy, run_confined_compression
+from cartilage_fem.studies.damage_localisation import DamageLocalisationStudy, run_damage_localisation
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
 from cartilage_fem.studies.sweep import load_sweep, run_sweep
 from cartilage_fem.studies.unconfined_compression import UnconfinedCompressionStudy, run_unconfined_compression
 
 logger = logging.getLogger(__name__)
+
+
+# studies of one run each, into the configuration's output directory
+SINGLE_RUNS = {ConfinedCompressionStudy: run_confined_compression, DamageLocalisationStudy: run_damage_localisation}
 
 
 def run(args) -> int:
@@ -38,6 +44,9 @@ def run(args) -> int:
     domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
     write_json(config.directory / "config.json", resolved(config), comm)
     for study in config.studies:
+        if type(study) in SINGLE_RUNS:
+            SINGLE_RUNS[type(study)](study, config.directory, comm)
+            continue
         out = config.directory / f"rate_{study.rate:g}"
         if isinstance(study, UnconfinedCompressionStudy):
             run_unconfined_compression(study, out, comm)

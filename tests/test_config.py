@@ -55,12 +55,20 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"output": {"vtx": 1}}, r"output.vtx = 1: expected a bool"),
     ({"study": {"factorisation_reuse": 0}}, r"factorisation_reuse must be >= 1 Krylov iteration, got 0"),
     ({"study": 5}, r"\[study\] must be a table of keys, got 5"),
-    ({"study": {"kind": "shear"}}, r"study.kind = 'shear'; allowed: \['indentation', 'unconfined_compression'\]"),
+    ({"study": {"kind": "shear"}}, r"study.kind = 'shear'; allowed: \['indentation', 'unconfined_compression', "
+     r"'confined_compression', 'damage_localisation'\]"),
     ({"study": {"kind": "unconfined_compression"}, "damage": {}},
      r"\[damage\]: the unconfined-compression study has no damage"),
     ({"study": {"kind": "unconfined_compression", "level": "5k"}}, r"unknown key study.level; allowed: \["),
     ({"study": {"kind": "unconfined_compression", "strain": 0.7}},
      r"\[study\]: unconfined compression needs 0 < strain < 0.5"),
+    ({"study": {"kind": "confined_compression", "strain": 0.9}}, r"\[study\]: strain = 0.9: must lie in \(0, 0.8\)"),
+    ({"study": {"kind": "confined_compression"}, "material": {"E1": 5.0}},
+     r"\[material\]: the confined_compression study takes its material from its own module"),
+    ({"study": {"kind": "confined_compression", "rates": [5]}}, r"unknown key study.rates; allowed: \['cell_type'"),
+    ({"study": {"kind": "damage_localisation", "cells": 10}}, r"study.cells = 10: expected a list of int"),
+    ({"study": {"kind": "damage_localisation", "cells": [10, 2.5]}}, r"study.cells\[1\] = 2.5: expected a int"),
+    ({"study": {"kind": "damage_localisation", "cells": []}}, r"\[study\]: cells = \[\]: need at least one mesh"),
 ])
 def test_a_bad_configuration_is_refused_naming_the_key(data, message, tmp_path):
     with pytest.raises(InputError, match=message):

@@ -1,4 +1,4 @@
-"""Localisation of damage in a bar in tension (the Fig. 5 analogue; demos/damage_localisation.py).
+"""Localisation of damage in a bar in tension (the Fig. 5 analogue; studies.damage_localisation).
 
 Reference (Pijaudier-Cabot & Bažant 1987; Jirásek 1998): with local damage, softening localises
 into one row of elements, so the damaged zone is a fixed number of elements wide and shrinks with
@@ -6,15 +6,9 @@ h; the non-local average (Eq. 10) gives the zone a width set by l, which converg
 refinement, and so does the force-elongation curve.
 """
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
-DEMO = Path(__file__).parents[1] / "demos" / "damage_localisation.py"
-spec = importlib.util.spec_from_file_location("damage_localisation", DEMO)
-demo = importlib.util.module_from_spec(spec)
-spec.loader.exec_module(demo)
+from cartilage_fem.studies import damage_localisation as demo
 
 
 def test_local_damage_localises_into_one_row_of_elements(comm):
@@ -43,3 +37,30 @@ def test_nonlocal_damage_zone_and_force_converge(comm):
     assert np.max(np.abs(forces[2] / forces[1] - 1)) < 0.05
     assert widths[1] > 3 * 0.05  # a zone of several l, not of one element
     assert forces[2][-1] > 0.5 * forces[2].max()  # the regularised bar has not failed
+
+
+def test_the_demo_runs_from_its_configuration(comm, tmp_path):
+    # demos/damage_localisation.toml on the 10-cell bar, through `cartilage-fem run`: the local
+    # run localises into one row of elements and fails, the non-local one keeps its force (the
+    # references of the tests above), each with its output directory.
+    import json
+    from pathlib import Path
+
+    from cartilage_fem.cli import main as cli
+
+    text = (Path(__file__).parents[1] / "demos" / "damage_localisation.toml").read_text()
+    for old, new in (("cells = [10, 20]", "cells = [10]"),
+                     ('directory = "../results/damage_localisation"', 'directory = "out"')):
+        assert old in text, old
+        text = text.replace(old, new)
+    config = tmp_path / "bar.toml"
+    if comm.rank == 0:
+        config.write_text(text)
+    comm.barrier()
+    assert cli(["run", str(config)]) == 0
+    local, nonlocal_ = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert (local["damage"], nonlocal_["damage"], nonlocal_["length_mm"]) == ("local", "nonlocal", 0.05)
+    assert 0.1 < local["length_with_Dc_over_0.6_mm"] < 0.2 and local["final_force_N"] < 0.2 * local["peak_force_N"]
+    assert nonlocal_["final_force_N"] > 0.5 * nonlocal_["peak_force_N"]
+    assert (tmp_path / "out" / "local_10" / "solution.xdmf").exists()
+    assert (tmp_path / "out" / "nonlocal_10" / "history.csv").exists()

@@ -3,7 +3,9 @@ one place, every key checked before any mesh is built::
 
     [study]                 # IndentationStudy's settings, and the rates to run (mm/min);
                             # kind = "unconfined_compression" for that study instead
-                            # (UnconfinedCompressionStudy's settings, rates in 1/s, no [damage])
+                            # (UnconfinedCompressionStudy's settings, rates in 1/s, no [damage]);
+                            # "confined_compression" or "damage_localisation": that study's
+                            # settings only, and [output] directory and log_level
     rates = [5, 15, 60, 120]
     level = "coarse"        # or mesh = "my_plug.msh" (facet groups bottom, top, lateral, symmetry_x/y)
     [material]              # any Table 1 parameter (FRPVESParameters), e.g. E1 = 5.0
@@ -34,11 +36,14 @@ from cartilage_fem.geometry.plug import CELL_TYPES, LEVELS
 from cartilage_fem.log import LOG_LEVELS
 from cartilage_fem.materials.damage import DamageParameters
 from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
+from cartilage_fem.studies.confined_compression import ConfinedCompressionStudy
+from cartilage_fem.studies.damage_localisation import DamageLocalisationStudy
 from cartilage_fem.studies.indentation import PAPER_RATES, IndentationStudy
 from cartilage_fem.studies.unconfined_compression import UnconfinedCompressionStudy
 
-# [study] kind: what the configuration runs
-STUDY_KINDS = ("indentation", "unconfined_compression")
+# [study] kind: what the configuration runs; the kinds of one study with settings of its own only
+SINGLE_STUDIES = {"confined_compression": ConfinedCompressionStudy, "damage_localisation": DamageLocalisationStudy}
+STUDY_KINDS = ("indentation", "unconfined_compression", *SINGLE_STUDIES)
 UNCONFINED_RATES = (0.001, 0.1)  # 1/s, demos/unconfined_compression_rates.py
 
 STUDY_KEYS = [f.name for f in fields(IndentationStudy) if f.name not in ("rate", "parameters", "damage")]
@@ -101,6 +106,8 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
         raise InputError(f"study.kind = {kind!r}; allowed: {list(STUDY_KINDS)}")
     if kind == "unconfined_compression":
         return _parse_unconfined_compression(data, study, base)
+    if kind in SINGLE_STUDIES:
+        return _parse_single_study(kind, data, study, base)
     rates = study.pop("rates", list(PAPER_RATES))
     mesh = study.pop("mesh", None)
     if not isinstance(rates, list) or not rates or not all(_is_number(r) for r in rates):
@@ -144,9 +151,30 @@ def _parse_unconfined_compression(data: dict, study: dict, base: Path) -> StudyC
     return StudyConfig(studies, None, base / output["directory"], None, False, output["log_level"].upper())
 
 
+def _parse_single_study(kind: str, data: dict, study: dict, base: Path) -> StudyConfig:
+    """[study] kind = one of SINGLE_STUDIES: that study's settings, [output] directory and
+    log_level, nothing else."""
+    for section in ("material", "damage"):
+        if section in data:
+            raise InputError(f"[{section}]: the {kind} study takes its material from its own module; remove "
+                             "the table")
+    cls = SINGLE_STUDIES[kind]
+    settings = _checked("study", study, {f.name: f for f in fields(cls)})
+    try:
+        single = cls(**settings)
+    except InputError as error:
+        raise InputError(f"[study]: {error}") from None
+    output = _output(data, {"directory": f"results/{kind}", "log_level": "INFO"})
+    return StudyConfig([single], None, base / output["directory"], None, False, output["log_level"].upper())
+
+
 def resolved(config: StudyConfig) -> dict:
     """The whole configuration with every default filled in (JSON-writable)."""
     first = config.studies[0]
+    kind = next((k for k, cls in SINGLE_STUDIES.items() if isinstance(first, cls)), None)
+    if kind is not None:
+        return {"study": {"kind": kind, **dataclasses.asdict(first)},
+                "output": {"directory": str(config.directory), "log_level": config.log_level}}
     if isinstance(first, UnconfinedCompressionStudy):
         study = {k: v for k, v in dataclasses.asdict(first).items() if k not in ("rate", "parameters")}
         return {"study": {"kind": "unconfined_compression", "rates": [s.rate for s in config.studies], **study},
@@ -185,11 +213,16 @@ def _checked(section: str, values: dict, allowed: dict) -> dict:
 
 
 def _converted(name: str, value, kind):
-    """value as a kind (float, int, str, bool, or X | None where the string "none" is None)."""
+    """value as a kind (float, int, str, bool, X | None where the string "none" is None, or
+    tuple[X, ...] from a list)."""
     if isinstance(kind, types.UnionType):
         if value == "none":
             return None
         kind = next(k for k in kind.__args__ if k is not type(None))
+    if isinstance(kind, types.GenericAlias) and kind.__origin__ is tuple:
+        if not isinstance(value, list):
+            raise InputError(f"{name} = {value!r}: expected a list of {kind.__args__[0].__name__}")
+        return tuple(_converted(f"{name}[{i}]", item, kind.__args__[0]) for i, item in enumerate(value))
     if kind is float and _is_number(value):
         return float(value)
     if kind is int and isinstance(value, int) and not isinstance(value, bool):
