@@ -18,8 +18,9 @@ Eq. 2 at stretch 1 - strain, which has a closed form: the demo prints both.
 
 Run: `python demos/confined_compression.py [--strain 0.1 --ramp 10 --hold 1500 --out results/...]`,
 with `mpiexec -n N` in front for N ranks, or from its configuration:
-`cartilage-fem run demos/confined_compression.toml` (the same options as keys). Output: `solution.xdmf` (displacement, fluid pressure;
-open in ParaView), `history.csv` (per step), `summary.json`.
+`cartilage-fem run demos/confined_compression.toml` (the same options as keys). The study is
+`cartilage_fem.studies.confined_compression`. Output: `solution.xdmf` (displacement, fluid
+pressure; open in ParaView), `history.csv` (per step), `summary.json`.
 """
 
 import argparse
