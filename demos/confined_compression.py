@@ -14,7 +14,9 @@ the tissue relaxes. The solid is the compressible neo-Hookean matrix of Eq. 2
 M = 1.339), so the tissue stiffens and becomes less permeable as fluid is squeezed out.
 
 At the end the fluid pressure has decayed and the platen stress is the drained equilibrium of
-Eq. 2 at stretch 1 - strain, which has a closed form: the demo prints both.
+Eq. 2 at stretch 1 - strain, which has a closed form: the demo prints both. With `--control
+traction` the platen instead presses with that stress (a ramp, then held: creep), and the top
+creeps towards the strain.
 
 Run: `python demos/confined_compression.py [--strain 0.1 --ramp 10 --hold 1500 --out results/...]`,
 with `mpiexec -n N` in front for N ranks, or from its configuration:
@@ -44,12 +46,14 @@ def parse_args(argv=None):
     parser.add_argument("--cells", type=int, nargs=2, default=(2, 16), metavar=("XY", "Z"),
                         help="cells across and along the column")
     parser.add_argument("--cell-type", choices=["tetrahedron", "hexahedron"], default="tetrahedron")
+    parser.add_argument("--control", choices=["displacement", "traction"], default="displacement",
+                        help="ramp the platen's displacement (stress relaxation) or its traction (creep)")
     parser.add_argument("--out", type=Path, default=Path("results/confined_compression"))
     args = parser.parse_args(argv)
     try:
         args.study = ConfinedCompressionStudy(strain=args.strain, ramp_time=args.ramp, hold_time=args.hold,
                                               cells_xy=args.cells[0], cells_z=args.cells[1],
-                                              cell_type=args.cell_type)
+                                              cell_type=args.cell_type, control=args.control)
     except InputError as error:
         parser.error(str(error))
     return args

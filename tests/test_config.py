@@ -66,6 +66,8 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"study": {"kind": "confined_compression"}, "material": {"E1": 5.0}},
      r"\[material\]: the confined_compression study takes its material from its own module"),
     ({"study": {"kind": "confined_compression", "rates": [5]}}, r"unknown key study.rates; allowed: \['cell_type'"),
+    ({"study": {"kind": "confined_compression", "control": "force"}},
+     r"\[study\]: control = 'force'; allowed: \['displacement', 'traction'\]"),
     ({"study": {"kind": "damage_localisation", "cells": 10}}, r"study.cells = 10: expected a list of int"),
     ({"study": {"kind": "damage_localisation", "cells": [10, 2.5]}}, r"study.cells\[1\] = 2.5: expected a int"),
     ({"study": {"kind": "damage_localisation", "cells": []}}, r"\[study\]: cells = \[\]: need at least one mesh"),

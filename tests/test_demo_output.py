@@ -85,4 +85,27 @@ def test_the_demo_runs_from_its_configuration(comm, tmp_path):
     assert summary["drained_equilibrium_stress_MPa (Eq. 2)"] == pytest.approx(-0.0912, abs=1e-4)  # 5 %, not 10 %
     resolved = json.loads((tmp_path / "out" / "config.json").read_text())
     assert resolved["study"] == {"kind": "confined_compression", "strain": 0.05, "ramp_time": 10.0,
-                                 "hold_time": 3000.0, "cells_xy": 1, "cells_z": 6, "cell_type": "tetrahedron"}
+                                 "hold_time": 3000.0, "cells_xy": 1, "cells_z": 6, "cell_type": "tetrahedron",
+                                 "control": "displacement"}
+
+
+def test_creep_under_the_drained_stress_ends_at_its_strain(comm, tmp_path):
+    # control = "traction": the platen presses with Eq. 2's stress at 5 % strain. At the end of
+    # the ramp the fluid still carries most of it (measured: 0.7 % compression of 5 %); after a
+    # hold of 3000 s the column has crept to the strain of that stress, the closed form inverted.
+    from cartilage_fem.cli import main as cli
+
+    config = tmp_path / "creep.toml"
+    if comm.rank == 0:
+        config.write_text('[study]\nkind = "confined_compression"\nstrain = 0.05\nhold_time = 3000.0\ncells_xy = 1\n'
+                          'cells_z = 6\ncontrol = "traction"\n[output]\ndirectory = "out"\n')
+    comm.barrier()
+    assert cli(["run", str(config)]) == 0
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert summary["final_platen_displacement_mm"] == pytest.approx(-0.05, rel=1e-5)
+    assert summary["final_stress_MPa"] == pytest.approx(summary["drained_equilibrium_stress_MPa (Eq. 2)"], rel=1e-12)
+    with open(tmp_path / "out" / "history.csv") as fh:
+        rows = [dict(zip(header, map(float, line.split(",")))) for header in [fh.readline().strip().split(",")]
+                for line in fh]
+    end_of_ramp = next(row for row in rows if row["t_s"] >= 10.0 - 1e-9)
+    assert -0.2 * 0.05 < end_of_ramp["platen_displacement_mm"] < 0  # creep: the fluid carries the load first

@@ -6,8 +6,8 @@ prescribed displacement (stress relaxation) or a traction (creep, Terzaghi conso
 
 `ConfinedCompressionStudy` and `run_confined_compression` are the README's small default study
 (demos/confined_compression.py, `[study] kind = "confined_compression"` in a configuration):
-the Eq. 2 matrix with the Eq. 8 permeability, a ramp and a hold, and the closed-form drained
-equilibrium to compare the end with.
+the Eq. 2 matrix with the Eq. 8 permeability, a displacement- or load-controlled ramp and a hold
+(stress relaxation or creep), and the closed-form drained equilibrium to compare the end with.
 """
 
 import logging
@@ -24,6 +24,7 @@ from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import Domain, create_box
 from cartilage_fem.geometry.plug import CELL_TYPES
 from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
+from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.materials.neo_hookean import NeoHookeanMatrix, compressible_neo_hookean_stress
 from cartilage_fem.materials.permeability import StrainDependentPermeability
 from cartilage_fem.problem import BiphasicProblem
@@ -32,6 +33,7 @@ from cartilage_fem.time_stepping import TimeStepping, run
 logger = logging.getLogger(__name__)
 
 SHEAR_MODULUS, N_S0 = 0.7722, 0.2  # Table 1, non-fibrillar matrix; n_f0 = 0.8
+CONTROLS = ("displacement", "traction")  # ConfinedCompressionStudy.control
 
 
 def confined_column(
@@ -101,19 +103,25 @@ def creep(top_stress) -> list:
 
 @dataclass(frozen=True)
 class ConfinedCompressionStudy:
-    """Stress relaxation of the Eq. 2 matrix (Table 1: Gm = 0.7722 MPa, n_s0 = 0.2) with the Eq. 8
-    permeability in the confining chamber: the platen compresses the top by `strain` in
-    `ramp_time`, then holds it for `hold_time`.
+    """The Eq. 2 matrix (Table 1: Gm = 0.7722 MPa, n_s0 = 0.2) with the Eq. 8 permeability in the
+    confining chamber, loaded through the platen in a ramp of `ramp_time` and held for `hold_time`.
+
+    With control "displacement" (stress relaxation) the platen compresses the top by `strain`;
+    with "traction" (creep) it presses with the nominal stress whose drained equilibrium is that
+    strain (Eq. 2 at stretch 1 - strain; the chamber keeps the top's area, so nominal = Cauchy),
+    and the top creeps towards it.
 
     Attributes:
-        strain: the platen's travel, a fraction of the height, in (0, 1 - n_s0).
+        strain: the platen's travel (at drained equilibrium, for "traction"), a fraction of the
+            height, in (0, 1 - n_s0).
         ramp_time, hold_time: s.
         cells_xy, cells_z: cells across and along the column (width 0.5 mm, height 1 mm).
         cell_type: "tetrahedron" or "hexahedron".
+        control: "displacement" or "traction".
 
     Raises:
-        InputError: a strain outside (0, 1 - n_s0), a ramp not > 0, a hold < 0, a cell count < 1
-            or an unknown cell type.
+        InputError: a strain outside (0, 1 - n_s0), a ramp not > 0, a hold < 0, a cell count < 1,
+            an unknown cell type or control.
     """
 
     strain: float = 0.10
@@ -122,6 +130,7 @@ class ConfinedCompressionStudy:
     cells_xy: int = 2
     cells_z: int = 16
     cell_type: str = "tetrahedron"
+    control: str = "displacement"
 
     def __post_init__(self):
         if not 0.0 < self.strain < 1.0 - N_S0:
@@ -134,6 +143,8 @@ class ConfinedCompressionStudy:
             raise InputError(f"cells_xy = {self.cells_xy!r}, cells_z = {self.cells_z!r}: need at least one cell")
         if self.cell_type not in CELL_TYPES:
             raise InputError(f"cell_type = {self.cell_type!r}; allowed: {list(CELL_TYPES)}")
+        if self.control not in CONTROLS:
+            raise InputError(f"control = {self.control!r}; allowed: {list(CONTROLS)}")
 
     @property
     def width(self) -> float:
@@ -153,14 +164,19 @@ def run_confined_compression(study: ConfinedCompressionStudy, out: Path, comm=MP
 
     Returns:
         The summary: steps, Newton iterations, wall time, the peak and final platen stress and
-        the drained equilibrium stress of Eq. 2 that the final one approaches (MPa, negative:
-        compression).
+        displacement, and the drained equilibrium of Eq. 2 that the end approaches (MPa and mm,
+        negative: compression).
     """
     domain = confined_column(comm, height=1.0, width=study.width, cells_z=study.cells_z, cells_xy=study.cells_xy,
                              cell_type=study.cell_type)
+    drained_stress = equilibrium_stress(1.0 - study.strain)
+    traction = bc.ramp(drained_stress, study.ramp_time)  # of "traction" control
+    if study.control == "displacement":
+        loading = stress_relaxation(bc.ramp(-study.strain, study.ramp_time))
+    else:
+        loading = creep(traction)
     problem = BiphasicProblem(domain, NeoHookeanMatrix(SHEAR_MODULUS, N_S0),
-                              StrainDependentPermeability(n_f0=1.0 - N_S0),
-                              stress_relaxation(bc.ramp(-study.strain, study.ramp_time)))
+                              StrainDependentPermeability(n_f0=1.0 - N_S0), loading)
     ramp, hold = study.ramp_time, study.hold_time
     # Steps resolve the ramp and grow during relaxation, whose time scale after the ramp is t - t_ramp.
     stepping = TimeStepping(dt_initial=ramp / 20, dt_max=lambda t: max(ramp / 10, 0.1 * (t - ramp)))
@@ -174,25 +190,33 @@ def run_confined_compression(study: ConfinedCompressionStudy, out: Path, comm=MP
     history = ScalarHistory(out / "history.csv",
                             ["t_s", "platen_displacement_mm", "force_N", "stress_MPa", "newton_iterations"], comm)
     area = study.width**2  # the chamber does not let the top face change area
+    top_centre = [[study.width / 2, study.width / 2, 1.0]]
 
     def record(info):
-        force = problem.boundary_force("top", 2)
-        history.append(t_s=info.t, platen_displacement_mm=-study.strain * min(info.t / ramp, 1.0),
-                       force_N=force, stress_MPa=force / area, newton_iterations=info.newton_iterations)
+        # the platen's force: the reaction of the prescribed displacement, or the applied traction's
+        force = problem.boundary_force("top", 2) if study.control == "displacement" else traction(info.t) * area
+        platen = float(evaluate_at_points(problem.displacement, top_centre)[0, 2])
+        history.append(t_s=info.t, platen_displacement_mm=platen, force_N=force, stress_MPa=force / area,
+                       newton_iterations=info.newton_iterations)
         if info.is_output_time:
             xdmf.write(info.t)
 
-    logger.info("confined compression: %.0f%% in %g s, hold %g s, %d %s cells on %d rank(s)", 100 * study.strain,
-                ramp, hold, domain.mesh.topology.index_map(3).size_global, study.cell_type, comm.size)
+    logger.info("confined compression (%s control): %.0f%% in %g s, hold %g s, %d %s cells on %d rank(s)",
+                study.control, 100 * study.strain, ramp, hold, domain.mesh.topology.index_map(3).size_global,
+                study.cell_type, comm.size)
     start = time.perf_counter()
     steps = run(problem, ramp + hold, stepping, output_times=output_times, on_step=record)
     xdmf.close()
     history.close()
     stresses = [row["stress_MPa"] for row in history.rows]
+    displacements = [row["platen_displacement_mm"] for row in history.rows]
     summary = {"study": asdict(study), "steps": len(steps),
                "newton_iterations": int(sum(s.newton_iterations for s in steps)),
                "wall_time_s": time.perf_counter() - start,
                "peak_stress_MPa": float(min(stresses)), "final_stress_MPa": float(stresses[-1]),
-               "drained_equilibrium_stress_MPa (Eq. 2)": equilibrium_stress(1.0 - study.strain)}
+               "drained_equilibrium_stress_MPa (Eq. 2)": drained_stress,
+               "peak_platen_displacement_mm": float(min(displacements)),
+               "final_platen_displacement_mm": float(displacements[-1]),
+               "drained_equilibrium_displacement_mm": -study.strain}
     write_json(out / "summary.json", summary, comm)
     return summary
