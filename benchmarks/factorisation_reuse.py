@@ -10,7 +10,6 @@ beyond the GMRES tolerance).
 """
 
 import argparse
-import dataclasses
 import re
 import tempfile
 from pathlib import Path
@@ -19,9 +18,8 @@ import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries
 from mpi4py import MPI
 
 from cartilage_fem.materials import DamageParameters
-from cartilage_fem.studies.indentation import IndentationStudy, run_study
-from performance_table import table
-from runs import add_study_arguments, swell_once
+from cartilage_fem.studies.indentation import IndentationStudy
+from runs import add_study_arguments, compare
 
 VARIANT = re.compile(r"lu|lag([1-9]\d*)|reuse([1-9]\d*)")
 
@@ -48,21 +46,11 @@ def main() -> None:
             settings(variant)  # refuse a bad name before any work
         except argparse.ArgumentTypeError as error:
             parser.error(str(error))
-    comm = MPI.COMM_WORLD
     with tempfile.TemporaryDirectory() as tmp:
-        out = args.out or Path(tmp)
         damage = DamageParameters(max_increment=args.max_damage_increment)
         base = IndentationStudy(rate=args.rate, level=args.level, damage=damage,
                                 quadrature_degree=args.quadrature_degree)
-        cache = out / "swollen"
-        swell_once(base, out / "swell", comm, cache)
-        runs = {}
-        for variant in args.variants:
-            study = dataclasses.replace(base, **settings(variant))
-            runs[f"{variant}, degree {args.quadrature_degree}"] = [
-                run_study(study, out / variant, comm, swollen_cache=cache)]
-            if comm.rank == 0:
-                print(table(runs), table(runs, cpu=True), sep="\n", flush=True)
+        compare(base, {variant: settings(variant) for variant in args.variants}, args.out or Path(tmp), MPI.COMM_WORLD)
 
 
 if __name__ == "__main__":

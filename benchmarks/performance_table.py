@@ -26,7 +26,7 @@ from cartilage_fem.studies.indentation_report import find_rate_dirs
 # column -> (heading, width)
 COLUMNS = {"run": ("run", 30), "rate": ("mm/min", 6), "level": ("mesh", 6), "dofs": ("DOFs", 7),
            "ranks": ("ranks", 5), "steps": ("steps", 5), "newton": ("Newton its", 10),
-           "per_step": ("its/accepted step", 8), "jacobians": ("Jacobians", 9),
+           "solves": ("Newton solves", 13), "per_step": ("its/accepted step", 8), "jacobians": ("Jacobians", 9),
            "factorisations": ("LU", 4), "rejected": ("rejected %", 10),
            "swelling": ("swelling s", 10), "jacobian": ("Jacobian s", 10), "residual": ("residual s", 10),
            "solve": ("solves+rest s", 13), "damage": ("damage s", 8), "record": ("record s", 8),
@@ -44,7 +44,8 @@ def row(label: str, summary: dict, cpu: bool = False) -> dict:
     phases = summary.get("phase_cpu_seconds" if cpu else "phase_seconds")
     values = {"run": label, "rate": f"{study['rate']:g}", "level": study.get("level", "?"),
               "dofs": summary.get("dofs"), "ranks": summary.get("ranks"), "steps": summary["steps"],
-              "newton": newton, "per_step": f"{accepted / summary['steps']:.2f}",
+              "newton": newton, "solves": summary.get("newton_solves"),
+              "per_step": f"{accepted / summary['steps']:.2f}",
               "jacobians": summary.get("jacobians"),
               # LU factorisations: one per Jacobian without a reused factorisation
               "factorisations": summary.get("factorisations") or summary.get("jacobians"),

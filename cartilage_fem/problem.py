@@ -365,6 +365,9 @@ class BiphasicProblem:
         return result
 
     def _solve_with_drainage(self) -> NewtonResult:
+        predicted = [d for d in self.contact_drainage if d.condition.select_from_prediction]
+        if any([d.update() for d in predicted]):  # a list: every drainage updates (collective)
+            self._rebuild_dirichlet()
         result = self.newton.solve()
         for _ in range(max((d.condition.max_updates for d in self.contact_drainage), default=0)):
             if not result.converged or not any([d.update() for d in self.contact_drainage]):

@@ -238,6 +238,7 @@ class NewtonSolver:
     Attributes:
         splits: the MixedSplits given to the fieldsplit preconditioner, or None.
         assembled_jacobians: the Jacobians assembled since construction, in every solve.
+        solves: the Newton solves since construction (a step solved again counts again).
 
     Raises:
         InputError: factorisation_lag < 1, factorisation_reuse < 1, or both set.
@@ -255,6 +256,7 @@ class NewtonSolver:
         self._reuse_failed = False  # the last solve failed with a reused factorisation
         self._jacobians, self._reused = 0, False  # in the current solve (see _solve)
         self.assembled_jacobians = 0
+        self.solves = 0
         options = merged_options(prefix, {**KRYLOV_ON_A_FACTORISATION, **(petsc_options or {})} if reuses
                                  else petsc_options)
         if jit_options is None:  # the defaults, the Jacobian's with reassociation
@@ -457,6 +459,7 @@ class NewtonSolver:
 
     def _solve(self) -> NewtonResult:
         self._jacobians, self._reused = 0, False  # _reused: an iteration kept an old factorisation
+        self.solves += 1
         if self.step_limiter is not None:
             self.step_limiter.last_step = 1.0
         db = PETSc.Options()

@@ -108,6 +108,11 @@ class IndentationStudy:
             (problem.Discretisation).
         extrapolate: Newton starts each step from the last two states extrapolated
             (time_stepping.TimeStepping.extrapolate).
+        drainage_prediction: each step's first solve drains the top where Newton's initial guess
+            is out of contact (contact.DrainedOutsideContact.select_from_prediction); False (the
+            default): where the last step ended out of contact. Either way the step is solved
+            again until the drained set fits the solution; the two can end at different sets at
+            the contact edge (the DrainedOutsideContact docstring says how much that moves).
         linear_solver: "lu" (MUMPS, the default) or "fieldsplit" (FGMRES with the Schur-complement
             GAMG preconditioner of linear_solvers.block_preconditioner_options; factorisation_lag
             must then be 1 or None).
@@ -143,6 +148,7 @@ class IndentationStudy:
     factorisation_reuse: int | None = None
     quadrature_degree: int = 4
     extrapolate: bool = True
+    drainage_prediction: bool = False
     linear_solver: str = "lu"
     depth_from: str = "coordinate"
     parameters: FRPVESParameters = TABLE_1
@@ -323,7 +329,7 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
                                  flat_radius=study.indenter_flat_radius)
     supports = [bc.Displacement("bottom"), bc.Displacement("symmetry_x", component=0),
                 bc.Displacement("symmetry_y", component=1), bc.Drained("lateral"), bc.Sealed("bottom")]
-    loading = supports + [contact, DrainedOutsideContact(contact)]
+    loading = supports + [contact, DrainedOutsideContact(contact, select_from_prediction=study.drainage_prediction)]
     # Full Newton steps, not a backtracking line search: where a node enters contact the
     # consistent penalty tangent is indefinite sideways and backtracking crawls (steps failed
     # after 25 iterations at any dt on the 5k plug; full steps pass in 4-5). Steps towards
@@ -420,6 +426,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
                    total_newton_iterations=recorder.newton_iterations,
                    rejected_newton_iterations=recorder.rejected_newton_iterations,
                    jacobians=recorder.jacobians, factorisations=recorder.factorisations,
+                   newton_solves=recorder.newton_solves,
                    wall_time_s=done["wall_time_s"] + time.perf_counter() - start,
                    resumed_from_t_s=done["t"] if restored else None,
                    phase_seconds=_phases_since(phases_before, phase_seconds(), comm),
@@ -439,7 +446,7 @@ def _phases_since(before: dict, now: dict, comm) -> dict:
 # Settings that do not change the free-swollen state (the indenter is not there yet)
 LOADING_SETTINGS = ("rate", "indentation_depth", "cycles", "hold_time", "penalty", "augmentations",
                     "penetration_tolerance", "min_steps",
-                    "factorisation_lag", "factorisation_reuse", "extrapolate", "linear_solver")
+                    "factorisation_lag", "factorisation_reuse", "extrapolate", "drainage_prediction", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
 
@@ -583,6 +590,10 @@ class StepRecorder:
         # Jacobians assembled and factorised (with factorisation_reuse), accepted steps and rejected
         self._jacobians_before = done.get("jacobians", 0) - problem.newton.assembled_jacobians
         self._factorisations_before = done.get("factorisations", 0) - problem.newton.factorisations
+        # Newton solves (a step solved again after its drained set changed counts again); unknown
+        # for a run resumed from a checkpoint that predates the count
+        solves = done.get("newton_solves", 0 if done["steps"] == 0 else None)
+        self._solves_before = None if solves is None else solves - problem.newton.solves
         self.last = None  # the StepInfo of the last accepted step
         self.progress = RunProgress(f"{study.rate:g} mm/min", done["t"], study.end_time, self.comm)
         points = self.damage.points
@@ -638,6 +649,13 @@ class StepRecorder:
         return self._jacobians_before + self.problem.newton.assembled_jacobians
 
     @property
+    def newton_solves(self) -> int | None:
+        """The Newton solves so far in the run (before a restart too), None if not known."""
+        if self._solves_before is None:
+            return None
+        return self._solves_before + self.problem.newton.solves
+
+    @property
     def factorisations(self) -> int | None:
         """With a reused factorisation, the factorisations so far in the run (before a restart too)."""
         if not self.problem.newton.reuses_factorisations:
@@ -651,6 +669,7 @@ class StepRecorder:
                              newton_iterations=self.newton_iterations,
                              rejected_newton_iterations=self.rejected_newton_iterations,
                              jacobians=self.jacobians, factorisations=self.factorisations or 0,
+                             **({} if self.newton_solves is None else {"newton_solves": self.newton_solves}),
                              wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
 
     def close(self) -> dict:
