@@ -17,16 +17,21 @@ until the largest penetration is below `penetration_tolerance`. The multiplier c
 pressure, so a moderate eps_N reaches a small penetration.
 """
 
+import logging
 from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 import ufl
-from dolfinx import fem
+from dolfinx import fem, la
 from scipy.spatial import cKDTree
 
 from cartilage_fem.errors import InputError
 from cartilage_fem.parallel import any_rank, assemble_global_scalar, global_max
+
+logger = logging.getLogger(__name__)
+
+DRAINAGE_CRITERIA = ("gap", "contact_force")  # DrainedOutsideContact.criterion
 
 
 @dataclass(frozen=True)
@@ -153,19 +158,36 @@ class DrainedOutsideContact:
     surface reaches the sphere; with select_from_prediction it starts from the set of Newton's
     initial guess (the predicted state and the indenter's new position), which seals the edge
     earlier and, as the set that fits the last step lags behind the moving front, takes fewer
-    solves again. Measured on the coarse plug (benchmarks/measured/drainage_prediction): 8-15 %
+    solves again. Measured on the coarse plug (benchmarks/measured/drainage): 8-15 %
     fewer Newton iterations; the force differs by up to 7.6 % mid-ramp and 0.2-0.6 % at 30 %.
+
+    What "in contact" means at a pressure node is a choice too (`criterion`): "gap", the node
+    itself touches (g <= 0 at the vertex); or "contact_force", the contact traction acts on the
+    surface around it (its share of the contact force, the integral of p_c times its P1 shape
+    function over the face, is positive), the nodal contact pressure of a surface-to-surface
+    contact. The penalty acts at the quadrature points, so the quadratic surface can touch the
+    sphere between vertices that stay clear; by the gap, such a patch drains. On the coarse plug
+    the contact force's criterion raises the force at 30 % by 7-14 % (benchmarks/measured/drainage).
 
     Attributes:
         contact: the RigidSphereContact whose face drains.
         max_updates: the largest number of re-selections (and solves again) per step.
         select_from_prediction: select the set from Newton's initial guess before a step's first
             solve; False: start from the set of the last solve.
+        criterion: "gap" or "contact_force", where a node counts as in contact (sealed).
+
+    Raises:
+        InputError: an unknown criterion.
     """
 
     contact: RigidSphereContact
     max_updates: int = 10
     select_from_prediction: bool = False
+    criterion: str = "gap"
+
+    def __post_init__(self):
+        if self.criterion not in DRAINAGE_CRITERIA:
+            raise InputError(f"drainage criterion {self.criterion!r}; allowed: {list(DRAINAGE_CRITERIA)}")
 
     @property
     def boundary(self):
@@ -217,6 +239,7 @@ class SphereContactTerm:
         self._pressure_expression = fem.Expression(pressure, points)
         self._face_points = V.tabulate_dof_coordinates()[self._face_dofs]  # reference coordinates
         self.external_work = pressure * ufl.dot(normal, v) * ds
+        self.pressure_ufl, self.ds = pressure, ds  # p_c and the face's measure, for nodal shares
         self._force = fem.form(pressure * normal[2] * ds)
         self._area = fem.form(ufl.conditional(ufl.lt(gap, 0.0), 1.0, 0.0) * ds)
         self._comm = msh.comm
@@ -383,6 +406,9 @@ class ContactDrainage:
         self._comm = W.mesh.comm
         self.owned = self._p_dofs < collapsed.dofmap.index_map.size_local  # nodes this rank owns
         self.drained = np.ones(self._p_dofs.size, dtype=bool)
+        self._nodal_force = None  # with criterion "contact_force": each node's share of the force
+        if condition.criterion == "contact_force":
+            self._nodal_force = fem.form(term.pressure_ufl * ufl.TestFunction(collapsed) * term.ds)
         self.bc = self._make_bc()
 
     def _make_bc(self):
@@ -406,12 +432,28 @@ class ContactDrainage:
         return state.x.array[self._w_dofs]
 
     def update(self) -> bool:
-        """Re-select the drained dofs from the current gap; True if the set changed (on any rank).
+        """Re-select the drained dofs from the current state by the condition's criterion; True if
+        the set changed (on any rank).
 
         Returns:
             Whether the drained set changed on any rank (collective).
         """
-        return self.select(self.gap() > 0.0)
+        if self._nodal_force is None:
+            return self.select(self.gap() > 0.0)
+        return self.select(self.contact_force_shares() <= 0.0)
+
+    def contact_force_shares(self) -> np.ndarray:
+        """Each face pressure node's share of the contact force in the current state: the
+        integral of p_c times its P1 shape function over the face (N; >= 0, and exactly 0 where
+        no quadrature point around the node touches). Needs criterion "contact_force".
+
+        Returns:
+            One value per pressure dof of the face on this rank (ghosts updated).
+        """
+        nodal = fem.assemble_vector(self._nodal_force)
+        nodal.scatter_reverse(la.InsertMode.add)
+        nodal.scatter_forward()
+        return nodal.array[self._p_dofs]
 
     def select(self, drained: np.ndarray) -> bool:
         """Drain exactly these of the face's pressure dofs; True if the set changed (on any rank).
@@ -423,6 +465,11 @@ class ContactDrainage:
             Whether the drained set changed on any rank (collective).
         """
         changed = any_rank(self._comm, bool(np.any(drained != self.drained)))
+        if changed and logger.isEnabledFor(logging.DEBUG):  # owned nodes, so each counts once
+            sealed = int(self._comm.allreduce(int((self.drained & ~drained & self.owned).sum())))
+            opened = int(self._comm.allreduce(int((~self.drained & drained & self.owned).sum())))
+            logger.debug("  drained set: %d nodes sealed, %d drained again, %d drain now", sealed, opened,
+                         int(self._comm.allreduce(int((drained & self.owned).sum()))))
         if changed:
             self.drained = np.asarray(drained, dtype=bool)
             self.bc = self._make_bc()

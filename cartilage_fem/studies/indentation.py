@@ -22,7 +22,7 @@ from mpi4py import MPI
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
-from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact
+from cartilage_fem.contact import DRAINAGE_CRITERIA, DrainedOutsideContact, RigidSphereContact
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry.depth import depth_from_surfaces, surface_normal
 from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
@@ -113,6 +113,9 @@ class IndentationStudy:
             default): where the last step ended out of contact. Either way the step is solved
             again until the drained set fits the solution; the two can end at different sets at
             the contact edge (the DrainedOutsideContact docstring says how much that moves).
+        drainage_criterion: where a node of the top counts as in contact and is sealed: "gap"
+            (the default: its own gap g <= 0) or "contact_force" (the contact traction acts
+            around it; contact.DrainedOutsideContact.criterion).
         linear_solver: "lu" (MUMPS, the default) or "fieldsplit" (FGMRES with the Schur-complement
             GAMG preconditioner of linear_solvers.block_preconditioner_options; factorisation_lag
             must then be 1 or None).
@@ -127,7 +130,8 @@ class IndentationStudy:
         InputError: a rate not > 0, an indentation depth outside (0, thickness), an indenter not
             smaller than the plug, min_steps < 1, penalty not > 0, augmentations < 0,
             penetration_tolerance not > 0, factorisation_lag < 1, quadrature_degree < 1, an unknown
-            linear_solver or depth_from, or a factorisation lag with the fieldsplit solver.
+            linear_solver, depth_from or drainage_criterion, or a factorisation lag with the
+            fieldsplit solver.
     """
 
     rate: float = 5.0
@@ -149,6 +153,7 @@ class IndentationStudy:
     quadrature_degree: int = 4
     extrapolate: bool = True
     drainage_prediction: bool = False
+    drainage_criterion: str = "gap"
     linear_solver: str = "lu"
     depth_from: str = "coordinate"
     parameters: FRPVESParameters = TABLE_1
@@ -179,6 +184,8 @@ class IndentationStudy:
         linear_solver_options(self.linear_solver)  # raises for an unknown solver
         if self.depth_from not in DEPTH_SOURCES:
             raise InputError(f"depth_from must be one of {DEPTH_SOURCES}, got {self.depth_from!r}")
+        if self.drainage_criterion not in DRAINAGE_CRITERIA:
+            raise InputError(f"drainage_criterion must be one of {DRAINAGE_CRITERIA}, got {self.drainage_criterion!r}")
         if self.linear_solver != "lu" and self.lag != 1:
             raise InputError("factorisation_lag reuses an LU factorisation: with linear_solver "
                              f"{self.linear_solver!r} set factorisation_lag = 1")
@@ -329,7 +336,8 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
                                  flat_radius=study.indenter_flat_radius)
     supports = [bc.Displacement("bottom"), bc.Displacement("symmetry_x", component=0),
                 bc.Displacement("symmetry_y", component=1), bc.Drained("lateral"), bc.Sealed("bottom")]
-    loading = supports + [contact, DrainedOutsideContact(contact, select_from_prediction=study.drainage_prediction)]
+    loading = supports + [contact, DrainedOutsideContact(contact, select_from_prediction=study.drainage_prediction,
+                                                         criterion=study.drainage_criterion)]
     # Full Newton steps, not a backtracking line search: where a node enters contact the
     # consistent penalty tangent is indefinite sideways and backtracking crawls (steps failed
     # after 25 iterations at any dt on the 5k plug; full steps pass in 4-5). Steps towards
@@ -446,7 +454,8 @@ def _phases_since(before: dict, now: dict, comm) -> dict:
 # Settings that do not change the free-swollen state (the indenter is not there yet)
 LOADING_SETTINGS = ("rate", "indentation_depth", "cycles", "hold_time", "penalty", "augmentations",
                     "penetration_tolerance", "min_steps",
-                    "factorisation_lag", "factorisation_reuse", "extrapolate", "drainage_prediction", "linear_solver")
+                    "factorisation_lag", "factorisation_reuse", "extrapolate", "drainage_prediction",
+                    "drainage_criterion", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
 
 

@@ -1,12 +1,14 @@
-"""Where a step's first Newton solve drains the top: out of contact at Newton's initial guess
-(the predicted state and the indenter's new position) or at the end of the last step (the default).
+"""How the top's drained set follows the contact: where a step's first Newton solve starts (the
+last step's set, the default, or the set of Newton's initial guess: "predicted") and what counts
+as in contact at a pressure node (its own gap, the default, or its share of the contact force:
+"contact_force"); contact.DrainedOutsideContact.
 
-Either way a step is solved again until its drained set fits its solution; the variants differ
-in how many solves that takes (the table's "Newton solves") and in where they end where two sets
-both fit (contact.DrainedOutsideContact). Every variant starts from one free-swollen state and
-prints a row of benchmarks/performance_table.py.
+Every variant solves each step until its drained set fits its solution; they differ in how many
+solves that takes (the table's "Newton solves") and in where they end where more than one set
+fits. Every variant starts from one free-swollen state and prints a row of
+benchmarks/performance_table.py.
 
-    .venv/bin/python benchmarks/drainage_prediction.py --level coarse --rate 5 --out /tmp/drainage
+    .venv/bin/python benchmarks/drainage.py --level coarse --rate 5 --variants previous contact_force
 """
 
 import argparse
@@ -20,7 +22,8 @@ from cartilage_fem.materials import DamageParameters
 from cartilage_fem.studies.indentation import IndentationStudy
 from runs import add_study_arguments, compare
 
-VARIANTS = {"predicted": {"drainage_prediction": True}, "previous": {"drainage_prediction": False}}
+VARIANTS = {"previous": {}, "predicted": {"drainage_prediction": True},
+            "contact_force": {"drainage_criterion": "contact_force"}}
 
 
 def main() -> None:
