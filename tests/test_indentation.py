@@ -39,6 +39,8 @@ def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_pat
     progress = [r for r in caplog.records if r.name == "cartilage_fem.progress"]
     assert len(progress) == summary["steps"]
     assert len([r for r in progress if r.levelno == logging.INFO]) == len(study.output_times)
+    last = progress[-1].getMessage()  # step, time, step size, then the step's results
+    assert last.startswith(f"step {summary['steps']}  t = {study.ramp_time:.4g} s  dt ") and "force" in last
     assert summary["complete"] and summary["indentation_mm"] == pytest.approx(0.03)
     assert summary["output_times_s"] == pytest.approx(study.output_times)
     rows = history_columns(tmp_path)
@@ -50,6 +52,7 @@ def test_shallow_indentation_of_the_coarse_plug_writes_its_outputs(comm, tmp_pat
     # assemblies are phases inside Newton's
     iterations = summary["total_newton_iterations"] + summary["rejected_newton_iterations"]
     assert iterations <= summary["jacobians"] <= iterations + summary["steps"]
+    assert summary["steps"] <= summary["newton_solves"] <= iterations  # a solve has >= 1 iteration
     assert 0 < summary["factorisations"] < summary["jacobians"]
     phases = summary["phase_seconds"]
     assert phases["free swelling"] > 0

@@ -647,7 +647,8 @@ class StepRecorder:
         if info.is_output_time or info.step % CHECKPOINT_EVERY == 0:
             self.save_checkpoint()
         cut = f" ({info.cutbacks} cut-backs)" if info.cutbacks else ""
-        self.progress.update(info.t, f"t = {info.t:.4g} s  indentation {indentation:.3f} mm  force "
+        self.progress.update(info.t, f"step {self.done['steps'] + info.step}  t = {info.t:.4g} s  dt {info.dt:.2g} s  "
+                             f"indentation {indentation:.3f} mm  force "
                              f"{self.history.rows[-1]['force_N']:.3g} N  penetration {penetration:.2g} mm  Newton "
                              f"{info.newton_iterations}{cut}  D_c max {summary['collagen_max_damage']:.3f}  D_m max "
                              f"{summary['matrix_max_damage']:.3f}", info.is_output_time)
