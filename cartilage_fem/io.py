@@ -14,6 +14,7 @@ from pathlib import Path
 
 import basix.ufl
 import numpy as np
+import scipy.sparse.linalg
 import ufl
 from dolfinx import fem, io, la
 from mpi4py import MPI
@@ -56,6 +57,46 @@ class CellAverage:
         b = fem.assemble_vector(self._form)
         b.scatter_reverse(la.InsertMode.add)
         self.function.x.array[:] = b.array / self._volumes
+        self.function.x.scatter_forward()
+        return self.function
+
+
+class LocalProjection:
+    """The L2 projection of a UFL scalar expression onto discontinuous Lagrange polynomials of a
+    degree, cell by cell: the DG mass matrix couples only the dofs of one cell, so each rank
+    solves for its own cells' dofs (one sparse LU, made once).
+
+    Args:
+        expr: the UFL scalar (e.g. of quadrature-space Functions).
+        msh: the mesh.
+        name: the Function's name (in the output file).
+        degree: of the DG polynomials.
+        quadrature_degree: the degree of the rule the projection is integrated with.
+
+    Attributes:
+        function: the DG Function.
+    """
+
+    def __init__(self, expr, msh, name: str, degree: int, quadrature_degree: int):
+        V = fem.functionspace(msh, ("DG", degree))
+        self.function = fem.Function(V, name=name)
+        u, v = ufl.TrialFunction(V), ufl.TestFunction(V)
+        dx = ufl.Measure("dx", domain=msh, metadata={"quadrature_degree": quadrature_degree})
+        self._form = fem.form(expr * v * dx)
+        mass = fem.assemble_matrix(fem.form(u * v * dx))
+        mass.scatter_reverse()
+        self._owned = V.dofmap.index_map.size_local
+        self._lu = scipy.sparse.linalg.splu(mass.to_scipy(ghosted=False)[:, : self._owned].tocsc())
+
+    def update(self) -> fem.Function:
+        """Project the expression's current values.
+
+        Returns:
+            The DG Function.
+        """
+        b = fem.assemble_vector(self._form)
+        b.scatter_reverse(la.InsertMode.add)
+        self.function.x.array[: self._owned] = self._lu.solve(b.array[: self._owned])
         self.function.x.scatter_forward()
         return self.function
 
@@ -141,8 +182,13 @@ class XDMFSeries:
 class VTXSeries:
     """The state at its own degrees, for ParaView (ADIOS2 VTX, BP4): the displacement in its
     Lagrange space (P2 in the study) into `<stem>_displacement.bp`, the fluid pressure and each
-    contact's pressure in the pressure's space into `<stem>_pressure.bp`. XDMF (XDMFSeries)
-    holds u at the vertices only and the material's fields as cell averages.
+    contact's pressure in the pressure's space into `<stem>_pressure.bp`, and the material's
+    output fields (damage, history variables, fibre strains, osmotic pressure: quadrature-point
+    values) into `<stem>_fields.bp`, projected onto discontinuous polynomials of half the
+    quadrature degree (DG2 for the study's degree 4: the highest whose product with a test
+    function the rule integrates exactly, so the projection is exact for such fields; like any
+    L2 projection it can over- and undershoot at a steep front, e.g. D_c slightly above 1 or below
+    0). XDMF (XDMFSeries) holds u at the vertices only and the material's fields as cell averages.
 
     VTX files cannot be appended to: a resumed run writes new ones, named after the time it
     resumes from (`<stem>_displacement_from_<t>s.bp`, ...).
@@ -161,11 +207,15 @@ class VTXSeries:
         self.u = fem.Function(problem.W.sub(0).collapse()[0], name="displacement")
         self.p = fem.Function(problem.W.sub(1).collapse()[0], name="fluid_pressure")
         self._contacts = _contact_pressures(problem, self.p.function_space)
+        quadrature_degree = problem.discretisation.quadrature_degree
+        self._fields = [LocalProjection(expr, msh, name, quadrature_degree // 2, quadrature_degree)
+                        for name, expr in problem.solid.output_fields(problem.deformation_gradient).items()]
         tail = "" if resumed_from is None else f"_from_{resumed_from:.6g}s"
-        self.paths = [path.with_name(f"{path.name}_{field}{tail}.bp") for field in ("displacement", "pressure")]
-        self._writers = [io.VTXWriter(msh.comm, self.paths[0], [self.u], engine="BP4"),
-                         io.VTXWriter(msh.comm, self.paths[1], [self.p, *(f for _, f in self._contacts)],
-                                      engine="BP4")]
+        files = ("displacement", "pressure", "fields") if self._fields else ("displacement", "pressure")
+        self.paths = [path.with_name(f"{path.name}_{name}{tail}.bp") for name in files]
+        groups = [[self.u], [self.p, *(f for _, f in self._contacts)], [f.function for f in self._fields]]
+        self._writers = [io.VTXWriter(msh.comm, file, functions, engine="BP4")
+                         for file, functions in zip(self.paths, groups)]
 
     def write(self, t: float) -> None:
         """Write the current state at time t (s)."""
@@ -173,6 +223,8 @@ class VTXSeries:
         self.p.interpolate(self._problem.pressure)
         for term, pressure in self._contacts:
             pressure.interpolate(term.pressure())
+        for field in self._fields:
+            field.update()
         for writer in self._writers:
             writer.write(t)
 

@@ -16,7 +16,7 @@ one place, every key checked before any mesh is built::
     swollen_cache = "results/indentation/swollen"   # "none": swell every run
     resume = false
     log_level = "INFO"
-    vtx = false             # also solution_displacement.bp (P2) and solution_pressure.bp (VTX)
+    vtx = false             # also solution_{displacement,pressure,fields}.bp (VTX, own degrees)
 
 An unknown section or key, a value of the wrong type or out of range each give one InputError
 naming the key, the value and what is allowed. `demos/indentation_study.toml` is the paper's

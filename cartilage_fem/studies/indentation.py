@@ -364,7 +364,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
         swollen_cache: a directory of free-swollen states (see swell): a run whose mesh and
             model match a saved one starts from it instead of swelling again.
         vtx: also write the state at its own degrees at the output times, in ADIOS2 VTX files
-            (io.VTXSeries: solution_displacement.bp, solution_pressure.bp).
+            (io.VTXSeries: solution_displacement.bp, solution_pressure.bp, solution_fields.bp).
 
     Returns:
         The summary, also in out/summary.json. It holds every setting, the output times, the touch
