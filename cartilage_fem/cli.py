@@ -77,11 +77,11 @@ def report(args) -> int:
 
 def mesh(args) -> int:
     if args.dome:
-        path = write_dome(args.out, surface_radius=args.surface_radius, rim_angle=args.rim_angle)
+        path = write_dome(args.out, surface_radius=args.surface_radius, rim_angle=args.rim_angle, order=args.order)
     elif args.layered:
         path = write_layered_plug(args.out, args.layered)
     else:
-        path = write_quarter_plug(args.out, args.level, cell_type=args.cell_type)
+        path = write_quarter_plug(args.out, args.level, cell_type=args.cell_type, order=args.order)
     print(path)
     return 0
 
@@ -104,6 +104,9 @@ def parser() -> argparse.ArgumentParser:
     mesh_parser = commands.add_parser("mesh", help="write a quarter-plug mesh to a .msh file")
     mesh_parser.add_argument("--level", default="coarse", help="graded tetrahedra: coarse, 5k, 10k, 20k")
     mesh_parser.add_argument("--cell-type", default="tetrahedron", choices=["tetrahedron", "hexahedron"])
+    mesh_parser.add_argument("--order", type=int, default=1, choices=[1, 2],
+                             help="the geometry of the graded plug or the dome: 1 straight-sided cells, 2 curved "
+                                  "(nodes on the curved faces)")
     mesh_parser.add_argument("--layered", choices=["l1", "l2", "l3", "r1", "r2", "r3"],
                              help="layered hexahedra instead")
     mesh_parser.add_argument("--dome", action="store_true",

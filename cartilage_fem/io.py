@@ -108,6 +108,19 @@ def _make_directory(directory: Path, comm) -> None:
     comm.barrier()
 
 
+def _at_geometry_degree(function: fem.Function) -> fem.Function:
+    """function itself if XDMF can write it on its mesh (cell-wise constant, or Lagrange of the
+    geometry's degree), else its interpolation into Lagrange of that degree, with its name."""
+    V = function.function_space
+    element, degree = V.ufl_element().basix_element, V.mesh.geometry.cmaps[0].degree
+    if element.degree == 0 or (element.degree == degree and not element.discontinuous):
+        return function
+    space = fem.functionspace(V.mesh, ("Lagrange", degree, function.ufl_shape))
+    interpolated = fem.Function(space, name=function.name)
+    interpolated.interpolate(function)
+    return interpolated
+
+
 def _contact_pressures(problem, space) -> list:
     """(contact term, Function in space) for each of the problem's contacts, named
     contact_pressure, contact_pressure_1, ... for output."""
@@ -117,7 +130,9 @@ def _contact_pressures(problem, space) -> list:
 
 class XDMFSeries:
     """u (P1 interpolation), p, the contact pressure of each contact (P1, zero off its face) and the
-    material's output fields (cell averages), into one .xdmf/.h5 pair.
+    material's output fields (cell averages), into one .xdmf/.h5 pair. On a mesh with curved
+    (second-order) cells XDMF stores point data at the geometry's nodes only, so u, p and the
+    contact pressures are written in the Lagrange space of the geometry's degree instead of P1.
 
     At chosen times; static fields (e.g. fibre directions) once, with the first write. A context manager
     (closes the file).
@@ -133,17 +148,17 @@ class XDMFSeries:
         self.path = Path(path).with_suffix(".xdmf")
         msh = problem.domain.mesh
         _make_directory(self.path.parent, msh.comm)
-        cell = msh.basix_cell()
-        self.u = fem.Function(fem.functionspace(msh, basix.ufl.element("Lagrange", cell, 1, shape=(3,))),
+        cell, degree = msh.basix_cell(), msh.geometry.cmaps[0].degree  # point data at the geometry's nodes
+        self.u = fem.Function(fem.functionspace(msh, basix.ufl.element("Lagrange", cell, degree, shape=(3,))),
                               name="displacement")
-        self.p = fem.Function(fem.functionspace(msh, basix.ufl.element("Lagrange", cell, 1)),
+        self.p = fem.Function(fem.functionspace(msh, basix.ufl.element("Lagrange", cell, degree)),
                               name="fluid_pressure")
         self._problem = problem
         degree = problem.discretisation.quadrature_degree
         self._averages = [CellAverage(expr, msh, name, degree)
                           for name, expr in problem.solid.output_fields(problem.deformation_gradient).items()]
         self._contacts = _contact_pressures(problem, self.p.function_space)
-        self._static = [] if append else list(static_fields)
+        self._static = [] if append else [_at_geometry_degree(f) for f in static_fields]
         self._file = io.XDMFFile(msh.comm, str(self.path), "a" if append else "w")
         if not append:
             self._file.write_mesh(msh)

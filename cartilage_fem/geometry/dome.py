@@ -14,8 +14,8 @@ solve between "top" and "bottom" and lays the arcade along its gradient
 (IndentationStudy.depth_from = "mesh", geometry.depth).
 
 The tetrahedra are fine_size within fine_radius of the surface's apex (the contact and damage
-zone) and grow to coarse_size beyond (gmsh distance field); first-order geometry, so the spherical
-faces are faceted, as the other meshes of the package.
+zone) and grow to coarse_size beyond (gmsh distance field). With order 1 the spherical faces are
+faceted; order 2 gives curved cells whose nodes lie on the spheres.
 """
 
 import math
@@ -41,10 +41,12 @@ class DomeParameters:
         rim_angle: the polar angle of the rim from the axis (degrees), < 90.
         fine_size, coarse_size: tetrahedron edges near the apex and far from it.
         fine_radius: the distance from the surface's apex within which the cells are fine.
+        order: the geometry's degree, 1 (straight-sided) or 2 (curved cells).
 
     Raises:
         InputError: a size that is not positive, a thickness not below the surface radius, a rim
-            angle outside (0, 90) degrees, or fine_size > coarse_size (the message names it).
+            angle outside (0, 90) degrees, fine_size > coarse_size, or an order other than 1
+            or 2 (the message names it).
     """
 
     surface_radius: float = 6.0
@@ -53,6 +55,7 @@ class DomeParameters:
     fine_size: float = 0.2
     coarse_size: float = 0.5
     fine_radius: float = 1.2
+    order: int = 1
 
     def __post_init__(self):
         for name in ("surface_radius", "thickness", "rim_angle", "fine_size", "coarse_size", "fine_radius"):
@@ -67,6 +70,8 @@ class DomeParameters:
             raise InputError(f"dome rim_angle must be below 90 degrees (a cap), got {self.rim_angle}")
         if self.fine_size > self.coarse_size:
             raise InputError(f"dome fine_size ({self.fine_size}) must not exceed coarse_size ({self.coarse_size})")
+        if self.order not in (1, 2):
+            raise InputError(f"dome order must be 1 or 2, got {self.order!r}")
 
     @property
     def centre_z(self) -> float:
@@ -111,6 +116,8 @@ def _build_model(p: DomeParameters) -> None:
     for option in ("Mesh.MeshSizeExtendFromBoundary", "Mesh.MeshSizeFromPoints", "Mesh.MeshSizeFromCurvature"):
         gmsh.option.setNumber(option, 0)
     gmsh.model.mesh.generate(3)
+    if p.order > 1:
+        gmsh.model.mesh.setOrder(p.order)  # the new nodes on the spheres and planes: curved faces
 
 
 def _faces(volumes, p: DomeParameters) -> dict:

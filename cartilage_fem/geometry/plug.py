@@ -99,6 +99,9 @@ class PlugParameters:
         refine_depth: its depth below the top (mm).
         size_gradient: the relative change of the size from one element to the next (-).
         level: the refinement level the sizes came from (LEVELS), or None.
+        order: the geometry's degree: 1 (straight-sided cells, the circular faces faceted) or
+            2 (curved cells whose nodes lie on the cylinder: gmsh places the edge midpoints on
+            the CAD surfaces).
     """
 
     radius: float
@@ -110,6 +113,7 @@ class PlugParameters:
     refine_depth: float
     size_gradient: float
     level: str | None = None
+    order: int = 1
 
 
 def plug_parameters(
@@ -123,6 +127,7 @@ def plug_parameters(
     fine_size: float | None = None,
     coarse_size: float | None = None,
     size_gradient: float = SIZE_GRADIENT,
+    order: int = 1,
 ) -> PlugParameters:
     """The parameters of a level (LEVELS), with explicit sizes overriding the level's.
 
@@ -137,17 +142,20 @@ def plug_parameters(
         fine_size: the mean edge length in the refinement region (mm), or None for the level's.
         coarse_size: the upper bound of the element size (mm), or None for the level's.
         size_gradient: the relative change of the size from one element to the next (-).
+        order: the geometry's degree, 1 or 2 (curved cells).
 
     Returns:
         The checked PlugParameters.
 
     Raises:
-        InputError: anything that cannot make a mesh (an unknown level or cell type, sizes that
+        InputError: anything that cannot make a mesh (an unknown level, cell type or order, sizes that
             are not positive numbers, fine_size > coarse_size, a coarse_size too large for the
             plug, or a refinement region larger than the plug).
     """
     if cell_type not in CELL_TYPES:
         raise InputError(f"cell_type must be one of {CELL_TYPES}, got {cell_type!r}")
+    if order not in (1, 2):
+        raise InputError(f"the geometry's order must be 1 or 2, got {order!r}")
     if level is not None:
         if not isinstance(level, str) or level not in LEVELS:
             raise InputError(f"unknown refinement level {level!r}; levels are {sorted(LEVELS)} "
@@ -182,7 +190,7 @@ def plug_parameters(
     if v["refine_depth"] > v["thickness"]:
         raise InputError(f"the refinement region is deeper than the plug: refine_depth "
                          f"{v['refine_depth']} > thickness {v['thickness']}")
-    return PlugParameters(cell_type=cell_type, level=level, **v)
+    return PlugParameters(cell_type=cell_type, level=level, order=order, **v)
 
 
 def _build_model(p: PlugParameters) -> None:
@@ -208,6 +216,8 @@ def _build_model(p: PlugParameters) -> None:
     if p.cell_type == "hexahedron":
         gmsh.option.setNumber("Mesh.SubdivisionAlgorithm", 2)  # every tetrahedron -> 4 hexahedra
     gmsh.model.mesh.generate(3)
+    if p.order > 1:
+        gmsh.model.mesh.setOrder(p.order)  # the new nodes on the CAD surfaces: curved faces
 
 
 def quarter_plug(comm: MPI.Comm, level: str | None = "coarse", **sizes) -> Domain:
@@ -218,8 +228,8 @@ def quarter_plug(comm: MPI.Comm, level: str | None = "coarse", **sizes) -> Domai
         level: a key of LEVELS ("coarse", "5k", "10k", "20k"), or None with fine_size and
             coarse_size given.
         **sizes: radius, thickness, cell_type, refine_radius, refine_depth, fine_size,
-            coarse_size, size_gradient, as for plug_parameters (mm); explicit sizes override the
-            level's.
+            coarse_size, size_gradient, order, as for plug_parameters (mm); explicit sizes
+            override the level's.
 
     Returns:
         A Domain with the faces of QUARTER_CYLINDER_FACES and the cells tagged 1 ("cartilage").

@@ -84,6 +84,8 @@ class IndentationStudy:
             the indenter" are then those within the punch's radius.
         level, cell_type: the quarter-plug mesh (plug_mesh: geometry.plug.LEVELS, or the
             layered hexahedra of geometry.layered_plug.LEVELS).
+        geometry_order: 1 (straight-sided cells: the plug's circular faces faceted) or 2 (curved
+            cells whose nodes lie on the cylinder, the graded levels only; geometry.plug).
         penalty: contact penalty eps_N (penetration = contact pressure / eps_N).
         augmentations, penetration_tolerance: augmented-Lagrangian contact (0: pure penalty).
         min_steps: the ramp takes at least this many time steps (dt <= ramp time / min_steps);
@@ -142,6 +144,7 @@ class IndentationStudy:
     thickness: float = PLUG_THICKNESS
     level: str = "coarse"
     cell_type: str = "tetrahedron"
+    geometry_order: int = 1
     penalty: float = 2000.0  # 0.01 mm penetration at 20 MPa: 3 % of the 0.3 mm depth
     augmentations: int = 0
     penetration_tolerance: float = 1.0e-3
@@ -172,6 +175,9 @@ class IndentationStudy:
                              f"(radius {self.plug_radius} mm)")
         if self.min_steps < 1 or not self.penalty > 0:
             raise InputError("need min_steps >= 1 and penalty > 0")
+        if self.geometry_order not in (1, 2) or (self.geometry_order != 1 and self.level in LAYERED_LEVELS):
+            raise InputError(f"geometry_order must be 1 or 2 (2 for the graded levels, not the layered "
+                             f"{sorted(LAYERED_LEVELS)}), got {self.geometry_order!r} with level {self.level!r}")
         if not (isinstance(self.cycles, int) and self.cycles >= 1):
             raise InputError(f"cycles must be a whole number >= 1 of loading ramps, got {self.cycles}")
         if not (self.hold_time >= 0 and np.isfinite(self.hold_time)):
@@ -300,7 +306,7 @@ def plug_mesh(study: IndentationStudy, comm):
     if study.level in LAYERED_LEVELS:
         return layered_plug(comm, study.level, radius=study.plug_radius, thickness=study.thickness)
     return quarter_plug(comm, study.level, radius=study.plug_radius, thickness=study.thickness,
-                        cell_type=study.cell_type)
+                        cell_type=study.cell_type, order=study.geometry_order)
 
 
 def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
