@@ -151,14 +151,13 @@ class DrainedOutsideContact:
     longer changes (robust, where a smooth Robin-type switch leaked fluid at the contact edge and a
     sharp one chattered).
 
-    Where the step starts from is a choice, because more than one set can fit a solution: a node
-    at the contact edge that is sealed raises the pressure under it and stays pressed against the
-    sphere, and drained, lets the surface sink and stays out of contact. By default a step starts
-    from the set that fits the end of the last step, so that the edge seals only once the drained
-    surface reaches the sphere; with select_from_prediction it starts from the set of Newton's
-    initial guess (the predicted state and the indenter's new position), which seals the edge
-    earlier and, as the set that fits the last step lags behind the moving front, takes fewer
-    solves again. Measured on the coarse plug (benchmarks/measured/drainage): 8-15 %
+    Where the step starts from is a choice, because more than one set can fit a solution at the
+    contact edge (measured: the two starts below end at different sets, both fitting). By default
+    a step starts from the set that fits the end of the last step, so that the edge seals only
+    once the drained surface reaches the sphere; with select_from_prediction it starts from the
+    set of Newton's initial guess (the predicted state and the indenter's new position), which
+    seals the edge earlier and, as the set that fits the last step lags behind the moving front,
+    takes fewer solves again. Measured on the coarse plug (benchmarks/measured/drainage): 8-15 %
     fewer Newton iterations; the force differs by up to 7.6 % mid-ramp and 0.2-0.6 % at 30 %.
 
     What "in contact" means at a pressure node is a choice too (`criterion`): "gap", the node
