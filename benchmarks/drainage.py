@@ -1,7 +1,7 @@
 """How the top's drained set follows the contact: where a step's first Newton solve starts (the
 last step's set, the default, or the set of Newton's initial guess: "predicted") and what counts
-as in contact at a pressure node (its own gap, the default, or its share of the contact force:
-"contact_force"); contact.DrainedOutsideContact.
+as in contact at a pressure node (its own gap: "previous" and "predicted", or its share of the
+contact force, the default: "contact_force"); contact.DrainedOutsideContact.
 
 Every variant solves each step until its drained set fits its solution; they differ in how many
 solves that takes (the table's "Newton solves") and in where they end where more than one set
@@ -22,7 +22,8 @@ from cartilage_fem.materials import DamageParameters
 from cartilage_fem.studies.indentation import IndentationStudy
 from runs import add_study_arguments, compare
 
-VARIANTS = {"previous": {}, "predicted": {"drainage_prediction": True},
+VARIANTS = {"previous": {"drainage_criterion": "gap"},
+            "predicted": {"drainage_criterion": "gap", "drainage_prediction": True},
             "contact_force": {"drainage_criterion": "contact_force"}}
 
 

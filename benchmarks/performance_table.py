@@ -10,6 +10,8 @@ counts, the DOFs and the memory: "-".
 The phases are the study's own (cartilage_fem.profiling, in summary.json since the performance
 issue's work; older runs show "-"): swelling, Jacobian assembly, residual assembly, the linear
 solves with the rest of Newton, the damage update, and recording (history, XDMF, checkpoints).
+The swelling's Newton solves are in the Newton columns too (runs since the drainage work; before,
+a run that swelled counted the swelling's assemblies but not its solves in them).
 For a resumed run the phases and the memory are those of its last part, the total its whole
 wall time. With --cpu the phases and the total are the process's CPU times (the slowest rank's),
 which on a machine shared with other jobs vary less with their load than wall times do.

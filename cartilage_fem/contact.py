@@ -31,7 +31,7 @@ from cartilage_fem.parallel import any_rank, assemble_global_scalar, global_max
 
 logger = logging.getLogger(__name__)
 
-DRAINAGE_CRITERIA = ("gap", "contact_force")  # DrainedOutsideContact.criterion
+DRAINAGE_CRITERIA = ("contact_force", "gap")  # DrainedOutsideContact.criterion
 
 
 @dataclass(frozen=True)
@@ -160,20 +160,22 @@ class DrainedOutsideContact:
     takes fewer solves again. Measured on the coarse plug (benchmarks/measured/drainage): 8-15 %
     fewer Newton iterations; the force differs by up to 7.6 % mid-ramp and 0.2-0.6 % at 30 %.
 
-    What "in contact" means at a pressure node is a choice too (`criterion`): "gap", the node
-    itself touches (g <= 0 at the vertex); or "contact_force", the contact traction acts on the
-    surface around it (its share of the contact force, the integral of p_c times its P1 shape
-    function over the face, is positive), the nodal contact pressure of a surface-to-surface
-    contact. The penalty acts at the quadrature points, so the quadratic surface can touch the
-    sphere between vertices that stay clear; by the gap, such a patch drains. On the coarse plug
-    the contact force's criterion raises the force at 30 % by 7-14 % (benchmarks/measured/drainage).
+    What "in contact" means at a pressure node is a choice too (`criterion`): "contact_force"
+    (the default), the contact traction acts on the surface around it (its share of the contact
+    force, the integral of p_c times its P1 shape function over the face, is positive), the
+    nodal contact pressure of a surface-to-surface contact; or "gap", the node itself touches
+    (g <= 0 at the vertex). The penalty acts at the quadrature points, so the quadratic surface
+    can touch the sphere between vertices that stay clear; by the gap such a patch drains, and
+    the sealed zone then depends on the mesh: at 5 mm/min the force at 5-15 % compression
+    differs by 10-60 % between the coarse and the 5k plug by the gap, by 0.4-3 % by the contact
+    force, and the coarse, 5k and r1 plugs agree to 3 % (benchmarks/measured/drainage).
 
     Attributes:
         contact: the RigidSphereContact whose face drains.
         max_updates: the largest number of re-selections (and solves again) per step.
         select_from_prediction: select the set from Newton's initial guess before a step's first
             solve; False: start from the set of the last solve.
-        criterion: "gap" or "contact_force", where a node counts as in contact (sealed).
+        criterion: "contact_force" or "gap", where a node counts as in contact (sealed).
 
     Raises:
         InputError: an unknown criterion.
@@ -182,7 +184,7 @@ class DrainedOutsideContact:
     contact: RigidSphereContact
     max_updates: int = 10
     select_from_prediction: bool = False
-    criterion: str = "gap"
+    criterion: str = "contact_force"
 
     def __post_init__(self):
         if self.criterion not in DRAINAGE_CRITERIA:

@@ -2,8 +2,8 @@
 says where time goes inside them. The CPU time (of this process, its threads included) is the
 measure to compare on a machine that other jobs share, where wall times vary with their load.
 
-Phases: free swelling, Newton (with the Jacobian and residual assemblies as phases of their own,
-the rest being the linear solves), the damage update (with the non-local average), the commit of
+Phases: free swelling, Newton (every Newton solve, the swelling's too, with the Jacobian and
+residual assemblies as phases of their own, the rest being the linear solves), the damage update (with the non-local average), the commit of
 internal variables and what is recorded after each step (history, output, checkpoints). With
 `-log_view` (e.g. `PETSC_OPTIONS="-log_view :profile.txt"` in the environment of a demo) PETSc
 prints its events (assembly, factorisation, solves, ...) per stage. Without it a phase costs a

@@ -73,7 +73,8 @@ def solve_equilibrium(problem, *, load_steps: int = 4, equilibrium_dt: float = 1
         target = loads[0]
         problem.solid.set_osmotic_loading(target)
         problem.set_time(0.0, equilibrium_dt)
-        result = problem.solve()
+        with stage("Newton"):  # every Newton solve is in this phase, its assemblies nested in it
+            result = problem.solve()
         if result.converged and problem.state_error() is None:
             problem.commit()
             done = loads.pop(0)

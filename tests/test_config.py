@@ -55,7 +55,7 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"output": {"vtx": 1}}, r"output.vtx = 1: expected a bool"),
     ({"study": {"factorisation_reuse": 0}}, r"factorisation_reuse must be >= 1 Krylov iteration, got 0"),
     ({"study": {"drainage_criterion": "pressure"}},
-     r"\[study\]: drainage_criterion must be one of \('gap', 'contact_force'\), got 'pressure'"),
+     r"\[study\]: drainage_criterion must be one of \('contact_force', 'gap'\), got 'pressure'"),
     ({"study": 5}, r"\[study\] must be a table of keys, got 5"),
     ({"study": {"kind": "shear"}}, r"study.kind = 'shear'; allowed: \['indentation', 'unconfined_compression', "
      r"'confined_compression', 'damage_localisation'\]"),

@@ -1,7 +1,8 @@
 """The top surface drains where it is out of contact and is sealed where the indenter touches.
 
 Reference: the sets themselves. After every converged step, the pressure dofs of the top are
-drained (p = 0) exactly where the gap to the sphere is positive; the sealed set grows with the
+drained (p = 0) exactly where the gap to the sphere is positive (criterion "gap"; test_drainage checks
+the default, "contact_force", the same way); the sealed set grows with the
 indentation; and under the indenter the fluid is pressurised (p > 0), which a drained-everywhere
 top would forbid.
 """
@@ -25,7 +26,7 @@ def test_drained_set_follows_the_contact(comm):
                                  penalty=200.0)
     conditions = [bc.Displacement("bottom"), bc.Displacement("symmetry_x", component=0),
                   bc.Displacement("symmetry_y", component=1), bc.Drained("lateral"),
-                  contact, DrainedOutsideContact(contact)]
+                  contact, DrainedOutsideContact(contact, criterion="gap")]
     problem = BiphasicProblem(domain, NeoHookeanMatrix(0.7722, 0.2), StrainDependentPermeability(), conditions)
     drainage = problem.contact_drainage[0]
     sealed_counts, pressures_under = [], []

@@ -25,7 +25,8 @@ from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.studies.indentation import IndentationStudy, run_study
 
 STUDY = IndentationStudy(rate=120.0, indentation_depth=0.05, min_steps=8)
-VARIANTS = {"previous": {}, "predicted": {"drainage_prediction": True},
+VARIANTS = {"gap": {"drainage_criterion": "gap"},
+            "gap_predicted": {"drainage_criterion": "gap", "drainage_prediction": True},
             "contact_force": {"drainage_criterion": "contact_force"}}
 
 
@@ -62,10 +63,10 @@ def test_every_step_ends_at_a_drained_set_that_fits_its_solution(comm, tmp_path,
     print(f"Newton solves: {solves}; force at 5 %: { {n: round(s['force_N'], 5) for n, s in summaries.items()} }")
     assert all(check["misfits"] == 0 for check in checks.values()), checks
     assert checks["contact_force"]["share_error"] < 1e-12 and checks["contact_force"]["largest_integral"] > 0
-    assert solves["predicted"] <= solves["previous"]
-    assert solves["previous"] > summaries["previous"]["steps"]  # the front did move the set within steps
+    assert solves["gap_predicted"] <= solves["gap"]
+    assert solves["gap"] > summaries["gap"]["steps"]  # the front did move the set within steps
 
 
 def test_an_unknown_drainage_criterion_is_refused():
-    with pytest.raises(InputError, match="drainage_criterion must be one of \\('gap', 'contact_force'\\)"):
+    with pytest.raises(InputError, match="drainage_criterion must be one of \\('contact_force', 'gap'\\)"):
         IndentationStudy(drainage_criterion="pressure")

@@ -115,9 +115,9 @@ class IndentationStudy:
             default): where the last step ended out of contact. Either way the step is solved
             again until the drained set fits the solution; the two can end at different sets at
             the contact edge (the DrainedOutsideContact docstring says how much that moves).
-        drainage_criterion: where a node of the top counts as in contact and is sealed: "gap"
-            (the default: its own gap g <= 0) or "contact_force" (the contact traction acts
-            around it; contact.DrainedOutsideContact.criterion).
+        drainage_criterion: where a node of the top counts as in contact and is sealed:
+            "contact_force" (the default: the contact traction acts around it) or "gap" (its
+            own gap g <= 0), contact.DrainedOutsideContact.criterion, which says why.
         linear_solver: "lu" (MUMPS, the default) or "fieldsplit" (FGMRES with the Schur-complement
             GAMG preconditioner of linear_solvers.block_preconditioner_options; factorisation_lag
             must then be 1 or None).
@@ -156,7 +156,7 @@ class IndentationStudy:
     quadrature_degree: int = 4
     extrapolate: bool = True
     drainage_prediction: bool = False
-    drainage_criterion: str = "gap"
+    drainage_criterion: str = "contact_force"
     linear_solver: str = "lu"
     depth_from: str = "coordinate"
     parameters: FRPVESParameters = TABLE_1
