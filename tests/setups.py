@@ -22,3 +22,19 @@ mesh = "plug.msh"
 [damage]
 strain_reference = "reference"
 """
+
+
+def run_edited_config(comm, source, replacements, path) -> None:
+    """Run `cartilage-fem run` on the configuration file source with each (old, new) text
+    replaced (each old must occur: the demo's file still says what the test assumes), written to
+    path (rank 0) and run from there."""
+    from cartilage_fem.cli import main as cli
+
+    text = source.read_text()
+    for old, new in replacements:
+        assert old in text, old
+        text = text.replace(old, new)
+    if comm.rank == 0:
+        path.write_text(text)
+    comm.barrier()
+    assert cli(["run", str(path)]) == 0

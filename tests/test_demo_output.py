@@ -67,19 +67,12 @@ def test_the_demo_runs_from_its_configuration(comm, tmp_path):
     # demos/confined_compression.toml with a small column, through `cartilage-fem run`: the end of
     # a long hold is the closed-form drained equilibrium of Eq. 2 (as above), and the resolved
     # configuration is written beside the results.
-    from cartilage_fem.cli import main as cli
+    from setups import run_edited_config
 
-    text = DEMO.with_suffix(".toml").read_text()
-    for old, new in (("strain = 0.10 ", "strain = 0.05 "), ("hold_time = 1500.0", "hold_time = 3000.0"),
-                     ("cells_xy = 2 ", "cells_xy = 1 "), ("cells_z = 16", "cells_z = 6"),
-                     ('directory = "../results/confined_compression"', 'directory = "out"')):
-        assert old in text, old
-        text = text.replace(old, new)
-    config = tmp_path / "confined.toml"
-    if comm.rank == 0:
-        config.write_text(text)
-    comm.barrier()
-    assert cli(["run", str(config)]) == 0
+    run_edited_config(comm, DEMO.with_suffix(".toml"), (
+        ("strain = 0.10 ", "strain = 0.05 "), ("hold_time = 1500.0", "hold_time = 3000.0"),
+        ("cells_xy = 2 ", "cells_xy = 1 "), ("cells_z = 16", "cells_z = 6"),
+        ('directory = "../results/confined_compression"', 'directory = "out"')), tmp_path / "confined.toml")
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["final_stress_MPa"] == pytest.approx(summary["drained_equilibrium_stress_MPa (Eq. 2)"], rel=1e-6)
     assert summary["drained_equilibrium_stress_MPa (Eq. 2)"] == pytest.approx(-0.0912, abs=1e-4)  # 5 %, not 10 %

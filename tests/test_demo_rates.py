@@ -61,19 +61,12 @@ def test_the_demo_runs_from_its_configuration(comm, tmp_path):
     # and the resolved configuration beside the results.
     import json
 
-    from cartilage_fem.cli import main as cli
+    from setups import run_edited_config
 
-    text = (DEMO.with_suffix(".toml")).read_text()
-    for old, new in (("radius = 0.75", "radius = 0.5"), ("height = 1.0 ", "height = 0.5 "),
-                     ("element_size = 0.2 ", "element_size = 0.25"), ("steps = 10", "steps = 2"),
-                     ('directory = "../results/unconfined_compression_rates"', 'directory = "out"')):
-        assert old in text, old
-        text = text.replace(old, new)
-    config = tmp_path / "unconfined.toml"
-    if comm.rank == 0:
-        config.write_text(text)
-    comm.barrier()
-    assert cli(["run", str(config)]) == 0
+    run_edited_config(comm, DEMO.with_suffix(".toml"), (
+        ("radius = 0.75", "radius = 0.5"), ("height = 1.0 ", "height = 0.5 "),
+        ("element_size = 0.2 ", "element_size = 0.25"), ("steps = 10", "steps = 2"),
+        ('directory = "../results/unconfined_compression_rates"', 'directory = "out"')), tmp_path / "unconfined.toml")
     peaks = [json.loads((tmp_path / "out" / f"rate_{r}" / "summary.json").read_text())["peak_force_N (quarter plug)"]
              for r in ("0.001", "0.1")]
     assert peaks[1] / peaks[0] == pytest.approx(10.05, rel=0.01)

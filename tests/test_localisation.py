@@ -46,18 +46,11 @@ def test_the_demo_runs_from_its_configuration(comm, tmp_path):
     import json
     from pathlib import Path
 
-    from cartilage_fem.cli import main as cli
+    from setups import run_edited_config
 
-    text = (Path(__file__).parents[1] / "demos" / "damage_localisation.toml").read_text()
-    for old, new in (("cells = [10, 20]", "cells = [10]"),
-                     ('directory = "../results/damage_localisation"', 'directory = "out"')):
-        assert old in text, old
-        text = text.replace(old, new)
-    config = tmp_path / "bar.toml"
-    if comm.rank == 0:
-        config.write_text(text)
-    comm.barrier()
-    assert cli(["run", str(config)]) == 0
+    run_edited_config(comm, Path(__file__).parents[1] / "demos" / "damage_localisation.toml", (
+        ("cells = [10, 20]", "cells = [10]"), ('directory = "../results/damage_localisation"', 'directory = "out"')),
+        tmp_path / "bar.toml")
     local, nonlocal_ = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert (local["damage"], nonlocal_["damage"], nonlocal_["length_mm"]) == ("local", "nonlocal", 0.05)
     assert 0.1 < local["length_with_Dc_over_0.6_mm"] < 0.2 and local["final_force_N"] < 0.2 * local["peak_force_N"]
