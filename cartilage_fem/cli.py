@@ -76,6 +76,8 @@ def report(args) -> int:
 
 
 def mesh(args) -> int:
+    if args.layered and args.order != 1:
+        raise InputError("--order 2 curves the graded plug and the dome; the layered plugs are straight-sided")
     if args.dome:
         path = write_dome(args.out, surface_radius=args.surface_radius, rim_angle=args.rim_angle, order=args.order)
     elif args.layered:

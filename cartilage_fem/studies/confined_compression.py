@@ -24,9 +24,9 @@ from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import Domain, create_box
 from cartilage_fem.geometry.plug import CELL_TYPES
 from cartilage_fem.io import ScalarHistory, XDMFSeries, write_json
-from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.materials.neo_hookean import NeoHookeanMatrix, compressible_neo_hookean_stress
 from cartilage_fem.materials.permeability import StrainDependentPermeability
+from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.time_stepping import TimeStepping, run
 
