@@ -84,3 +84,11 @@ def test_a_layered_plug_has_no_second_order_geometry():
         quarter_plug(MPI.COMM_SELF, "coarse", order=3)
     with pytest.raises(InputError, match="dome order must be 1 or 2"):
         DomeParameters(order=3)
+
+
+def test_the_mesh_command_curves_only_what_it_can(tmp_path, capsys):
+    from cartilage_fem.cli import main
+
+    assert main(["mesh", "--layered", "r1", "--order", "2", "--out", str(tmp_path / "r1.msh")]) == 2
+    assert "the layered plugs are straight-sided" in capsys.readouterr().err
+    assert not (tmp_path / "r1.msh").exists()
