@@ -21,19 +21,13 @@ from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import read_gmsh, write_dome, write_layered_plug, write_quarter_plug
 from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
-from cartilage_fem.studies.config import load_config, resolved
-from cartilage_fem.studies.confined_compression import ConfinedCompressionStudy, run_confined_compression
-from cartilage_fem.studies.damage_localisation import DamageLocalisationStudy, run_damage_localisation
+from cartilage_fem.studies.config import SINGLE_STUDIES, load_config, resolved, single_study_kind
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
 from cartilage_fem.studies.sweep import load_sweep, run_sweep
 from cartilage_fem.studies.unconfined_compression import UnconfinedCompressionStudy, run_unconfined_compression
 
 logger = logging.getLogger(__name__)
-
-
-# studies of one run each, into the configuration's output directory
-SINGLE_RUNS = {ConfinedCompressionStudy: run_confined_compression, DamageLocalisationStudy: run_damage_localisation}
 
 
 def run(args) -> int:
@@ -44,8 +38,9 @@ def run(args) -> int:
     domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
     write_json(config.directory / "config.json", resolved(config), comm)
     for study in config.studies:
-        if type(study) in SINGLE_RUNS:
-            SINGLE_RUNS[type(study)](study, config.directory, comm)
+        kind = single_study_kind(study)
+        if kind is not None:  # one run, into the configuration's output directory
+            SINGLE_STUDIES[kind][1](study, config.directory, comm)
             continue
         out = config.directory / f"rate_{study.rate:g}"
         if isinstance(study, UnconfinedCompressionStudy):

@@ -36,13 +36,15 @@ from cartilage_fem.geometry.plug import CELL_TYPES, LEVELS
 from cartilage_fem.log import LOG_LEVELS
 from cartilage_fem.materials.damage import DamageParameters
 from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
-from cartilage_fem.studies.confined_compression import ConfinedCompressionStudy
-from cartilage_fem.studies.damage_localisation import DamageLocalisationStudy
+from cartilage_fem.studies.confined_compression import ConfinedCompressionStudy, run_confined_compression
+from cartilage_fem.studies.damage_localisation import DamageLocalisationStudy, run_damage_localisation
 from cartilage_fem.studies.indentation import PAPER_RATES, IndentationStudy
 from cartilage_fem.studies.unconfined_compression import UnconfinedCompressionStudy
 
-# [study] kind: what the configuration runs; the kinds of one study with settings of its own only
-SINGLE_STUDIES = {"confined_compression": ConfinedCompressionStudy, "damage_localisation": DamageLocalisationStudy}
+# [study] kind: what the configuration runs. The kinds of one study with settings of its own only:
+# kind -> (the study's class, its run(study, out, comm) into the configuration's output directory)
+SINGLE_STUDIES = {"confined_compression": (ConfinedCompressionStudy, run_confined_compression),
+                  "damage_localisation": (DamageLocalisationStudy, run_damage_localisation)}
 STUDY_KINDS = ("indentation", "unconfined_compression", *SINGLE_STUDIES)
 UNCONFINED_RATES = (0.001, 0.1)  # 1/s, demos/unconfined_compression_rates.py
 
@@ -158,7 +160,7 @@ def _parse_single_study(kind: str, data: dict, study: dict, base: Path) -> Study
         if section in data:
             raise InputError(f"[{section}]: the {kind} study takes its material from its own module; remove "
                              "the table")
-    cls = SINGLE_STUDIES[kind]
+    cls, _ = SINGLE_STUDIES[kind]
     settings = _checked("study", study, {f.name: f for f in fields(cls)})
     try:
         single = cls(**settings)
@@ -168,10 +170,15 @@ def _parse_single_study(kind: str, data: dict, study: dict, base: Path) -> Study
     return StudyConfig([single], None, base / output["directory"], None, False, output["log_level"].upper())
 
 
+def single_study_kind(study) -> str | None:
+    """The SINGLE_STUDIES kind of a study, or None for an indentation or unconfined one."""
+    return next((kind for kind, (cls, _) in SINGLE_STUDIES.items() if isinstance(study, cls)), None)
+
+
 def resolved(config: StudyConfig) -> dict:
     """The whole configuration with every default filled in (JSON-writable)."""
     first = config.studies[0]
-    kind = next((k for k, cls in SINGLE_STUDIES.items() if isinstance(first, cls)), None)
+    kind = single_study_kind(first)
     if kind is not None:
         return {"study": {"kind": kind, **dataclasses.asdict(first)},
                 "output": {"directory": str(config.directory), "log_level": config.log_level}}
