@@ -157,8 +157,7 @@ class DrainedOutsideContact:
     once the drained surface reaches the sphere; with select_from_prediction it starts from the
     set of Newton's initial guess (the predicted state and the indenter's new position), which
     seals the edge earlier and, as the set that fits the last step lags behind the moving front,
-    takes fewer solves again. Measured on the coarse plug (benchmarks/measured/drainage): 8-15 %
-    fewer Newton iterations; the force differs by up to 7.6 % mid-ramp and 0.2-0.6 % at 30 %.
+    takes fewer solves again (what each costs and moves: benchmarks/measured/drainage).
 
     What "in contact" means at a pressure node is a choice too (`criterion`): "contact_force"
     (the default), the contact traction acts on the surface around it (its share of the contact
@@ -166,9 +165,8 @@ class DrainedOutsideContact:
     nodal contact pressure of a surface-to-surface contact; or "gap", the node itself touches
     (g <= 0 at the vertex). The penalty acts at the quadrature points, so the quadratic surface
     can touch the sphere between vertices that stay clear; by the gap such a patch drains, and
-    the sealed zone then depends on the mesh: at 5 mm/min the force at 5-15 % compression
-    differs by 10-60 % between the coarse and the 5k plug by the gap, by 0.4-3 % by the contact
-    force, and the coarse, 5k and r1 plugs agree to 3 % (benchmarks/measured/drainage).
+    the sealed zone then depends on the mesh, where by the contact force the meshes agree
+    (measured in benchmarks/measured/drainage and docs/validation.md).
 
     Attributes:
         contact: the RigidSphereContact whose face drains.
