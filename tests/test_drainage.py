@@ -33,6 +33,8 @@ VARIANTS = {"gap": {"drainage_criterion": "gap"},
 def test_every_step_ends_at_a_drained_set_that_fits_its_solution(comm, tmp_path, monkeypatch):
     commit = BiphasicProblem.commit
     checks = {name: {"misfits": 0, "steps": 0, "share_error": 0.0, "largest_integral": 0.0} for name in VARIANTS}
+    total_pressure = {}  # the integral of p_c over the face, compiled once per drainage
+
 
     def checked_commit(problem):
         check = checks[variant]
@@ -44,8 +46,9 @@ def test_every_step_ends_at_a_drained_set_that_fits_its_solution(comm, tmp_path,
                 shares = drainage.contact_force_shares()
                 fits = drainage.drained == (shares <= 0)
                 total = comm.allreduce(float(shares[drainage.owned].sum()), op=MPI.SUM)
-                term = drainage.term
-                integral = comm.allreduce(fem.assemble_scalar(fem.form(term.pressure_ufl * term.ds)), op=MPI.SUM)
+                if drainage not in total_pressure:
+                    total_pressure[drainage] = fem.form(drainage.term.pressure_ufl * drainage.term.ds)
+                integral = comm.allreduce(fem.assemble_scalar(total_pressure[drainage]), op=MPI.SUM)
                 check["largest_integral"] = max(check["largest_integral"], integral)
                 check["share_error"] = max(check["share_error"], abs(total - integral) / max(abs(integral), 1e-300))
             check["misfits"] += comm.allreduce(int((~fits).sum()))
