@@ -3,10 +3,37 @@
 import basix.ufl
 from dolfinx import fem
 
+from cartilage_fem.errors import InputError
+
+
+def check_positive_weights(cell: basix.CellType, degree: int) -> None:
+    """Refuse a quadrature rule with a weight <= 0 before anything is built on it.
+
+    Internal variables live at the points, and Eq. 10 averages with the weights (times |J|) as
+    the measure of each point: both need positive weights. Some of basix's rules on tetrahedra
+    have a negative one: degree 3 (Keast's five points, a weight of -2/15), 7 and 8.
+
+    Raises:
+        InputError: naming the cell, the degree and the nearest degrees with positive weights.
+    """
+    def positive(d: int) -> bool:
+        return bool(basix.make_quadrature(cell, d)[1].min() > 0)
+
+    if degree >= 1 and not positive(degree):
+        usable = [d for d in (degree - 1, degree + 1) if d >= 1 and positive(d)]
+        raise InputError(f"quadrature degree {degree} on a {cell.name} has a negative weight, but internal "
+                         f"variables and the non-local average need positive ones: use degree "
+                         f"{' or '.join(map(str, usable))}")
+
 
 def quadrature_space(msh, degree: int, shape: tuple[int, ...] = ()):
     """A quadrature space of the given degree; use the forms' quadrature degree on purpose, since
-    a quadrature Function in a form forces its own points on the integral."""
+    a quadrature Function in a form forces its own points on the integral.
+
+    Raises:
+        InputError: a rule with a weight <= 0 (check_positive_weights).
+    """
+    check_positive_weights(msh.basix_cell(), degree)
     element = basix.ufl.quadrature_element(msh.basix_cell(), value_shape=shape, degree=degree)
     return fem.functionspace(msh, element)
 

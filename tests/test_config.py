@@ -56,6 +56,9 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"study": {"factorisation_reuse": 0}}, r"factorisation_reuse must be >= 1 Krylov iteration, got 0"),
     ({"study": {"drainage_criterion": "pressure"}},
      r"\[study\]: drainage_criterion must be one of \('contact_force', 'gap'\), got 'pressure'"),
+    ({"study": {"quadrature_degree": 3}},
+     r"\[study\]: quadrature degree 3 on a tetrahedron has a negative weight, .* use degree 2 or 4"),
+    ({"damage": {"quadrature_degree": 3}}, r"quadrature degree 3 on a tetrahedron has a negative weight"),
     ({"study": 5}, r"\[study\] must be a table of keys, got 5"),
     ({"study": {"kind": "shear"}}, r"study.kind = 'shear'; allowed: \['indentation', 'unconfined_compression', "
      r"'confined_compression', 'damage_localisation'\]"),

@@ -245,6 +245,12 @@ def test_bad_input_is_an_input_error(coarse):
         average.apply(other, other)
     with pytest.raises(InputError, match="shape"):
         average.average(np.zeros(7))
+    # a rule with a negative weight would give a point a negative measure (basix's degree-3
+    # rule on tetrahedra: -2/15); the hexahedra's degree 3 is Gauss' 2x2x2
+    with pytest.raises(InputError, match="degree 3 on a tetrahedron has a negative weight.*degree 2 or 4"):
+        quadrature_space(Q.mesh, 3)
+    hexahedra = mesh.create_unit_cube(MPI.COMM_SELF, 1, 1, 1, mesh.CellType.hexahedron)
+    assert quadrature_space(hexahedra, 3).dofmap.index_map.size_local == 8
 
 
 # -- parallel -------------------------------------------------------------------------------------

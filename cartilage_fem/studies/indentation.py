@@ -17,6 +17,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+import basix
 import numpy as np
 from mpi4py import MPI
 
@@ -39,6 +40,7 @@ from cartilage_fem.parallel import evaluate_at_points
 from cartilage_fem.problem import BiphasicProblem, Discretisation
 from cartilage_fem.profiling import peak_memory_mb, phase_seconds
 from cartilage_fem.progress import RunProgress
+from cartilage_fem.quadrature import check_positive_weights
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -131,7 +133,8 @@ class IndentationStudy:
     Raises:
         InputError: a rate not > 0, an indentation depth outside (0, thickness), an indenter not
             smaller than the plug, min_steps < 1, penalty not > 0, augmentations < 0,
-            penetration_tolerance not > 0, factorisation_lag < 1, quadrature_degree < 1, an unknown
+            penetration_tolerance not > 0, factorisation_lag < 1, quadrature_degree < 1 or a rule with a
+            negative weight on the level's cells (quadrature.check_positive_weights), an unknown
             linear_solver, depth_from or drainage_criterion, or a factorisation lag with the
             fieldsplit solver.
     """
@@ -187,6 +190,10 @@ class IndentationStudy:
         check_factorisation_rule(1 if self.factorisation_lag is None else self.factorisation_lag,
                                  self.factorisation_reuse)
         Discretisation(quadrature_degree=self.quadrature_degree)  # raises for a degree < 1
+        if self.cell_type in ("tetrahedron", "hexahedron"):  # (the mesh checks the name)
+            cell = basix.CellType["hexahedron" if self.level in LAYERED_LEVELS else self.cell_type]
+            for degree in {self.quadrature_degree, self.damage.quadrature_degree or self.quadrature_degree}:
+                check_positive_weights(cell, degree)  # before the mesh is built
         linear_solver_options(self.linear_solver)  # raises for an unknown solver
         if self.depth_from not in DEPTH_SOURCES:
             raise InputError(f"depth_from must be one of {DEPTH_SOURCES}, got {self.depth_from!r}")
