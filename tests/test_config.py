@@ -16,6 +16,7 @@ from cartilage_fem.cli import main
 from cartilage_fem.errors import InputError
 from cartilage_fem.geometry import read_gmsh, write_quarter_plug
 from cartilage_fem.materials import TABLE_1, DamageParameters
+from cartilage_fem.materials.fibres import ArcadeZones
 from cartilage_fem.studies.config import load_config, parse_config, resolved
 from cartilage_fem.studies.indentation import PAPER_RATES, IndentationStudy, run_study
 from cartilage_fem.studies.indentation_report import history_columns
@@ -36,7 +37,13 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
 
 
 @pytest.mark.parametrize("data, message", [
-    ({"studies": {}}, r"unknown section \[studies\]; allowed: \['damage', 'material', 'output', 'study'\]"),
+    ({"studies": {}}, r"unknown section \[studies\]; allowed: \['arcade', 'damage', 'material', 'output', 'study'\]"),
+    ({"arcade": {"profile": "spiral"}}, r"\[arcade\]: arcade profile must be 'linear' or 'circular', got 'spiral'"),
+    ({"arcade": {"deep_end": 0.99}}, r"\[arcade\]: arcade zones need 0 < deep_end < superficial_start"),
+    ({"study": {"kind": "unconfined_compression"}, "arcade": {}},
+     r"\[arcade\]: the unconfined-compression study keeps the paper's arcade zones"),
+    ({"study": {"kind": "damage_localisation"}, "arcade": {"profile": "circular"}},
+     r"\[arcade\]: the damage_localisation study takes its material from its own module"),
     ({"study": {"ratez": [5]}}, r"unknown key study.ratez; allowed: \["),
     ({"study": {"rates": "fast"}}, r"study.rates must be a non-empty list of speeds in mm/min, got 'fast'"),
     ({"study": {"rates": [-5]}}, r"\[study\]: indentation speed must be > 0 mm/min, got -5.0"),
@@ -80,6 +87,12 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
 def test_a_bad_configuration_is_refused_naming_the_key(data, message, tmp_path):
     with pytest.raises(InputError, match=message):
         parse_config(data, base=tmp_path)
+
+
+def test_the_arcade_table_sets_the_studys_zones():
+    config = parse_config({"study": {"rates": [5, 120]}, "arcade": {"profile": "circular", "deep_end": 0.6}})
+    assert all(s.arcade == ArcadeZones(deep_end=0.6, profile="circular") for s in config.studies)
+    assert resolved(config)["arcade"] == {"deep_end": 0.6, "superficial_start": 0.975, "profile": "circular"}
 
 
 def test_local_damage_is_length_none():

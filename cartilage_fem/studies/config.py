@@ -9,6 +9,7 @@ one place, every key checked before any mesh is built::
     rates = [5, 15, 60, 120]
     level = "coarse"        # or mesh = "my_plug.msh" (facet groups bottom, top, lateral, symmetry_x/y)
     [material]              # any Table 1 parameter (FRPVESParameters), e.g. E1 = 5.0
+    [arcade]                # the primary fibres' zones (ArcadeZones), e.g. profile = "circular"
     [damage]                # any DamageParameters field, e.g. strain_reference = "reference";
                             # length = "none" for local damage
     [output]
@@ -35,6 +36,7 @@ from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.plug import CELL_TYPES, LEVELS
 from cartilage_fem.log import LOG_LEVELS
 from cartilage_fem.materials.damage import DamageParameters
+from cartilage_fem.materials.fibres import ArcadeZones
 from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.studies.confined_compression import ConfinedCompressionStudy, run_confined_compression
 from cartilage_fem.studies.damage_localisation import DamageLocalisationStudy, run_damage_localisation
@@ -48,7 +50,7 @@ SINGLE_STUDIES = {"confined_compression": (ConfinedCompressionStudy, run_confine
 STUDY_KINDS = ("indentation", "unconfined_compression", *SINGLE_STUDIES)
 UNCONFINED_RATES = (0.001, 0.1)  # 1/s, demos/unconfined_compression_rates.py
 
-STUDY_KEYS = [f.name for f in fields(IndentationStudy) if f.name not in ("rate", "parameters", "damage")]
+STUDY_KEYS = [f.name for f in fields(IndentationStudy) if f.name not in ("rate", "parameters", "arcade", "damage")]
 OUTPUT_DEFAULTS = {"directory": "results/indentation", "swollen_cache": "", "resume": False, "log_level": "INFO",
                    "vtx": False}
 
@@ -94,7 +96,7 @@ def read_toml(path: Path) -> dict:
 
 def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
     """Check a configuration already read from TOML; relative paths are taken from base."""
-    sections = {"study", "material", "damage", "output"}
+    sections = {"study", "material", "arcade", "damage", "output"}
     if "sweep" in data:
         raise InputError("a [sweep] table is run by `cartilage-fem sweep`, not `cartilage-fem run`")
     for name, value in data.items():
@@ -119,9 +121,10 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
     settings = _checked("study", study, {f.name: f for f in fields(IndentationStudy) if f.name in STUDY_KEYS})
     _check_mesh_choice(settings, mesh, base)
     material = _build("material", FRPVESParameters, data.get("material", {}), TABLE_1)
+    arcade = _build("arcade", ArcadeZones, data.get("arcade", {}), ArcadeZones())
     damage = _build("damage", DamageParameters, data.get("damage", {}), DamageParameters())
     try:
-        base_study = IndentationStudy(parameters=material, damage=damage, **settings)
+        base_study = IndentationStudy(parameters=material, arcade=arcade, damage=damage, **settings)
         studies = [dataclasses.replace(base_study, rate=float(rate)) for rate in rates]
     except InputError as error:
         raise InputError(f"[study]: {error}") from None
@@ -138,6 +141,8 @@ def _parse_unconfined_compression(data: dict, study: dict, base: Path) -> StudyC
     its strain rates (1/s); [material] as for indentation; [output] directory and log_level."""
     if "damage" in data:
         raise InputError("[damage]: the unconfined-compression study has no damage; remove the table")
+    if "arcade" in data:
+        raise InputError("[arcade]: the unconfined-compression study keeps the paper's arcade zones; remove the table")
     rates = study.pop("rates", list(UNCONFINED_RATES))
     if not isinstance(rates, list) or not rates or not all(_is_number(r) for r in rates):
         raise InputError(f"study.rates must be a non-empty list of strain rates in 1/s, got {rates!r}")
@@ -156,7 +161,7 @@ def _parse_unconfined_compression(data: dict, study: dict, base: Path) -> StudyC
 def _parse_single_study(kind: str, data: dict, study: dict, base: Path) -> StudyConfig:
     """[study] kind = one of SINGLE_STUDIES: that study's settings, [output] directory and
     log_level, nothing else."""
-    for section in ("material", "damage"):
+    for section in ("material", "arcade", "damage"):
         if section in data:
             raise InputError(f"[{section}]: the {kind} study takes its material from its own module; remove "
                              "the table")
@@ -189,7 +194,7 @@ def resolved(config: StudyConfig) -> dict:
                 "output": {"directory": str(config.directory), "log_level": config.log_level}}
     study = {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
     study.update(rates=[s.rate for s in config.studies], mesh=None if config.mesh is None else str(config.mesh))
-    return {"study": study, "material": dataclasses.asdict(first.parameters),
+    return {"study": study, "material": dataclasses.asdict(first.parameters), "arcade": dataclasses.asdict(first.arcade),
             "damage": {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first.damage).items()},
             "output": {"directory": str(config.directory),
                        "swollen_cache": "none" if config.swollen_cache is None else str(config.swollen_cache),

@@ -33,7 +33,7 @@ from cartilage_fem.io import ScalarHistory, VTXSeries, XDMFSeries, write_json
 from cartilage_fem.linear_solvers import check_factorisation_rule, linear_solver_options
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
 from cartilage_fem.materials.damage import Damage, DamageParameters
-from cartilage_fem.materials.fibres import FibreNetwork
+from cartilage_fem.materials.fibres import ArcadeZones, FibreNetwork
 from cartilage_fem.materials.frpves import FRPVESMaterial
 from cartilage_fem.materials.parameters import TABLE_1, FRPVESParameters
 from cartilage_fem.parallel import evaluate_at_points
@@ -128,6 +128,8 @@ class IndentationStudy:
             curved geometry.dome: a Laplace solve between the faces "top" and "bottom", the
             fibres along its gradient; geometry.depth). On a flat plug both give the same fields.
         parameters: Table 1.
+        arcade: where the primary fibres turn from the bone's normal to the surface and how
+            (materials.fibres.ArcadeZones: the paper's zones, a [choice] of profile).
         damage: the damage parameters (Eqs. 10-14).
 
     Raises:
@@ -163,6 +165,7 @@ class IndentationStudy:
     linear_solver: str = "lu"
     depth_from: str = "coordinate"
     parameters: FRPVESParameters = TABLE_1
+    arcade: ArcadeZones = ArcadeZones()
     damage: DamageParameters = field(default_factory=DamageParameters)
 
     def __post_init__(self):
@@ -337,10 +340,10 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     discretisation = Discretisation(quadrature_degree=study.quadrature_degree)
     if study.depth_from == "mesh":
         depth = depth_from_surfaces(domain, surface="top", bone="bottom")
-        fibres = FibreNetwork.arcade(depth, normal=surface_normal(depth))
+        fibres = FibreNetwork.arcade(depth, study.arcade, normal=surface_normal(depth))
     else:
         depth = depth_from_coordinate(domain.mesh, surface=study.thickness, bone=0.0)
-        fibres = FibreNetwork.arcade(depth)
+        fibres = FibreNetwork.arcade(depth, study.arcade)
     material = FRPVESMaterial(Composition.from_depth(depth, discretisation.quadrature_degree),
                               fibres, study.parameters, Damage(study.damage))
     indenter = Indenter(study)
@@ -474,7 +477,7 @@ DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step
 
 def swelling_key(study: IndentationStudy, problem) -> str:
     """A name for the free-swollen state of a study: a hash of every setting that shapes it (the
-    mesh, Table 1, the damage model, the number of ranks), not of the loading. Settings at their
+    mesh, Table 1, the arcade, the damage model, the number of ranks), not of the loading. Settings at their
     defaults are left out, so that a version of the code that adds a setting (at a default that
     keeps the old behaviour) still finds the states saved before it."""
     defaults = asdict(IndentationStudy())

@@ -49,7 +49,7 @@ from cartilage_fem.studies.indentation_report import (
 
 logger = logging.getLogger(__name__)
 
-SWEPT_SECTIONS = ("study", "material", "damage")
+SWEPT_SECTIONS = ("study", "material", "arcade", "damage")
 NOT_SWEPT = ("study.rates",)  # the rates are the sweep's other axis: every case runs them all
 
 # (row key, axis label) of the figures against rate and against the swept value
