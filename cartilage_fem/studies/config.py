@@ -194,7 +194,8 @@ def resolved(config: StudyConfig) -> dict:
                 "output": {"directory": str(config.directory), "log_level": config.log_level}}
     study = {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
     study.update(rates=[s.rate for s in config.studies], mesh=None if config.mesh is None else str(config.mesh))
-    return {"study": study, "material": dataclasses.asdict(first.parameters), "arcade": dataclasses.asdict(first.arcade),
+    return {"study": study, "material": dataclasses.asdict(first.parameters),
+            "arcade": dataclasses.asdict(first.arcade),
             "damage": {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first.damage).items()},
             "output": {"directory": str(config.directory),
                        "swollen_cache": "none" if config.swollen_cache is None else str(config.swollen_cache),
