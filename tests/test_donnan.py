@@ -83,8 +83,8 @@ def test_default_constant_model_at_293_K(c_F, expected):
 
 @pytest.mark.parametrize("c_F", [0.0, 0.05, 0.1, 0.2, 0.3, 0.5])
 def test_activity_model_against_independent_fixed_point(c_F):
-    # The package unrolls 12 fixed-point iterations (its docstring promises 1e-12 for
-    # c_F <= 0.5); measured agreement with the brentq solution <= 1.2e-14 relative (c_F = 0.05),
+    # The package unrolls 10 fixed-point iterations (donnan.FIXED_POINT_ITERATIONS: 1e-14 for
+    # 0.05 <= c_F <= 0.5); measured agreement with the brentq solution <= 1.2e-14 relative (c_F = 0.05),
     # asserted at 1e-12. c_F = 0: r = 1 and phi_int = phi_ext, so dpi = 0 (measured exactly 0.0).
     dpi = activity_osmotic_pressure(c_F, C_EXT, RT_293)
     if c_F == 0.0:

@@ -2,16 +2,21 @@
 
 1. A homogeneous cube without fibres swells isotropically until the matrix stress balances the
    Donnan pressure: n_s0 sigma_nf(J) = dpi(c_F(J)) (Eqs. 1, 2, 7), solved here independently with
-   scipy. The swollen state is homogeneous, which the elements represent exactly.
+   scipy, for the default constant coefficients and for the c_F-dependent "activity" model (its
+   fixed point by brentq, test_donnan.activity_dpi). The swollen state is homogeneous, which the
+   elements represent exactly.
 2. With the Eq. 9 depth-dependent composition, the back-computed reference composition makes the
    swollen tissue's fluid fraction and fixed charge density equal Eq. 9 at every quadrature point.
 """
+
+import dataclasses
 
 import numpy as np
 import pytest
 from dolfinx import fem
 from scipy.optimize import brentq
 from setups import SYMMETRY_AND_BATH
+from test_donnan import activity_dpi
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.geometry import create_box
@@ -30,31 +35,35 @@ from cartilage_fem.problem import BiphasicProblem
 from cartilage_fem.swelling import swell_to_equilibrium
 
 
-def equilibrium_volume_ratio(n_f0, c_F0, G, phi, RT, c_ext):
+def constant_coefficient_dpi(c_F, p=TABLE_1):
+    """Eq. 7 with the default constant coefficients (gamma_ext/gamma_int = 1), by hand."""
+    phi, RT, c_ext = p.internal_osmotic_coefficient, p.RT, p.external_concentration
+    return phi * RT * np.sqrt(c_F**2 + 4 * c_ext**2) - 2 * phi * RT * c_ext
+
+
+def equilibrium_volume_ratio(n_f0, c_F0, G, dpi):
     """J solving n_s0 sigma_vol(J) = dpi(c_F(J)) for F = J^(1/3) I, by hand and brentq."""
     n_s0 = 1 - n_f0
 
     def residual(J):
         lnJ = np.log(J)
         sigma_vol = -(G / 6) * (lnJ / J) * (-4 + 3 * n_s0 / (J - n_s0) * (J * lnJ / (J - n_s0) - 2))
-        c_F = c_F0 * n_f0 / (n_f0 - 1 + J)
-        dpi = phi * RT * np.sqrt(c_F**2 + 4 * c_ext**2) - 2 * phi * RT * c_ext
-        return n_s0 * sigma_vol - dpi
+        return n_s0 * sigma_vol - dpi(c_F0 * n_f0 / (n_f0 - 1 + J))
 
     return brentq(residual, 1.0 + 1e-12, 5.0, xtol=1e-15)
 
 
-@pytest.mark.parametrize("c_F0", [0.1, 0.3])
-def test_free_swelling_of_a_homogeneous_cube(comm, c_F0):
+@pytest.mark.parametrize("c_F0, osmotic_model", [(0.1, "constant"), (0.3, "constant"), (0.2, "activity")])
+def test_free_swelling_of_a_homogeneous_cube(comm, c_F0, osmotic_model):
     n_f0 = 0.8
+    p = dataclasses.replace(TABLE_1, osmotic_model=osmotic_model)
     domain = create_box(comm, (1.0, 1.0, 1.0), (2, 2, 2), "hexahedron")
     composition = Composition.uniform(domain.mesh, 4, n_f0, 0.0, c_F0)
-    material = FRPVESMaterial(composition, fibres=None)
+    material = FRPVESMaterial(composition, fibres=None, parameters=p)
     problem = BiphasicProblem(domain, material, material.permeability(), SYMMETRY_AND_BATH)
     swell_to_equilibrium(problem, given_composition="reference")
-    p = TABLE_1
-    J = equilibrium_volume_ratio(n_f0, c_F0, p.matrix_shear_modulus, p.internal_osmotic_coefficient, p.RT,
-                                 p.external_concentration)
+    dpi = constant_coefficient_dpi if osmotic_model == "constant" else (lambda c_F: activity_dpi(c_F, p.RT))
+    J = equilibrium_volume_ratio(n_f0, c_F0, p.matrix_shear_modulus, dpi)
     corner = evaluate_at_points(problem.displacement, [[1.0, 1.0, 1.0]])[0]
     assert J > 1.01  # a real swelling
     assert 1.0 + corner == pytest.approx(np.full(3, J ** (1 / 3)), rel=1e-9)

@@ -53,7 +53,11 @@ def current_fixed_charge_density(J, c_F0, n_f0):
 ACTIVITY_FIT = (0.3507, 3.1211, 0.506, 0.6447)  # A, B, n, D
 POLYION_FACTOR = 0.5 * 0.99  # K
 MOBILE_OSMOTIC_COEFFICIENT = 0.93  # phi_MM (and phi_ext)
-FIXED_POINT_ITERATIONS = 12
+# The fixed point contracts 30-50 times per iteration: with 10, dpi is within 1e-14 (relative) of
+# the converged value for 0.05 <= c_F <= 0.5 mEq/ml and 3e-11 at 0.01 (Eq. 9: 0.035-0.175). Not
+# more: from 12 on, FFCx's compilation of the Jacobian blows up (one P2 cell: 10 iterations 4 s
+# and 0.16 GB, 12 more than 6 min and 7 GB; the indentation study never finished compiling).
+FIXED_POINT_ITERATIONS = 10
 
 
 def mobile_ion_activity(c):
@@ -78,7 +82,7 @@ def activity_osmotic_pressure(c_F, c_ext, RT, iterations=FIXED_POINT_ITERATIONS)
 
     then phi_int = phi_MM (1 - K X), phi_ext = phi_MM, and dpi = RT (phi_int c_tot - 2 phi_ext c_ext).
     The fixed point is unrolled a fixed number of times so that UFL can differentiate it; it
-    contracts fast (12 iterations reach 1e-12 for c_F <= 0.5 mEq/ml).
+    contracts fast (see FIXED_POINT_ITERATIONS).
 
     Args:
         c_F: the fixed charge density in the current state (mEq/ml).
