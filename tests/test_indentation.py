@@ -20,7 +20,7 @@ from cartilage_fem.geometry.plug import quarter_plug
 from cartilage_fem.materials import DamageParameters
 from cartilage_fem.materials.fibres import ArcadeZones
 from cartilage_fem.solver import NewtonSolver
-from cartilage_fem.studies.indentation import IndentationStudy, build, run_study
+from cartilage_fem.studies.indentation import IndentationStudy, build, run_study, swelling_key
 from cartilage_fem.studies.indentation_report import history_columns
 
 
@@ -85,12 +85,16 @@ def test_the_study_turns_its_primary_fibres_in_its_own_zones(comm):
     # height's share of the middle zone: e_1 . e_z = cos(theta) = sqrt(1 - s^2) at every node.
     zones = ArcadeZones(deep_end=0.5, superficial_start=0.9, profile="circular")
     study = IndentationStudy(arcade=zones)
-    primary = build(study, comm).problem.solid.fibres.directions[0]
+    problem = build(study, comm).problem
+    primary = problem.solid.fibres.directions[0]
     h = primary.function_space.tabulate_dof_coordinates()[:, 2] / study.thickness
     s = np.clip((h - zones.deep_end) / (zones.superficial_start - zones.deep_end), 0.0, 1.0)
     axial = primary.x.array.reshape(-1, 3)[:, 2]
     assert np.abs(axial - np.sqrt(1 - s**2)).max() < 1e-12
     assert ((0.05 < s) & (s < 0.95)).sum() > 10  # nodes inside the middle zone, not only at its ends
+    # another arcade is another swollen state; another rate is not
+    assert swelling_key(study, problem) != swelling_key(IndentationStudy(), problem)
+    assert swelling_key(dataclasses.replace(study, rate=120.0), problem) == swelling_key(study, problem)
 
 
 @pytest.mark.slow

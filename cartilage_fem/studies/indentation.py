@@ -477,9 +477,9 @@ DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step
 
 def swelling_key(study: IndentationStudy, problem) -> str:
     """A name for the free-swollen state of a study: a hash of every setting that shapes it (the
-    mesh, Table 1, the arcade, the damage model, the number of ranks), not of the loading. Settings at their
-    defaults are left out, so that a version of the code that adds a setting (at a default that
-    keeps the old behaviour) still finds the states saved before it."""
+    mesh, Table 1, the arcade, the damage model, the number of ranks), not of the loading.
+    Settings at their defaults are left out, so that a version of the code that adds a setting
+    (at a default that keeps the old behaviour) still finds the states saved before it."""
     defaults = asdict(IndentationStudy())
 
     def changed(values: dict, default: dict) -> dict:
