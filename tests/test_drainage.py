@@ -35,7 +35,6 @@ def test_every_step_ends_at_a_drained_set_that_fits_its_solution(comm, tmp_path,
     checks = {name: {"misfits": 0, "steps": 0, "share_error": 0.0, "largest_integral": 0.0} for name in VARIANTS}
     total_pressure = {}  # the integral of p_c over the face, compiled once per drainage
 
-
     def checked_commit(problem):
         check = checks[variant]
         for drainage in problem.contact_drainage:
