@@ -1,4 +1,5 @@
-"""Frictionless contact of a face with a rigid sphere or flat-ended punch (an indenter), by penalty.
+"""Contact of a face with a rigid sphere or flat-ended punch (an indenter), by penalty, with
+Coulomb friction or none.
 
 For a point of the face at its current position x = X + u, the gap to a sphere of radius R
 centred at c is ``g = |x - c| - R`` (negative: penetration). A flat-ended cylindrical punch with
@@ -15,6 +16,23 @@ multiplier field lambda >= 0 on the face, p_c = <lambda - eps_N g>_+; after each
 lambda <- p_c at the face's nodes and the step is solved again, up to `augmentations` times,
 until the largest penetration is below `penetration_tolerance`. The multiplier carries the
 pressure, so a moderate eps_N reaches a small penetration.
+
+[choice] Friction (the paper does not say; Abaqus' default, and ours, is frictionless):
+Coulomb's law with a coefficient mu, by a tangential penalty with the normal one's eps_N. Each
+node of the face keeps an anchor a, the point of the sphere (relative to its centre) it sticks
+to: where it first touched, moved along with it where it slides. With the slip
+s_T = P_T ((x - c) - a), P_T = I - n_c ⊗ n_c, the tangential traction is
+
+    t_T = -min(eps_N |s_T|, mu p_c) s_T / |s_T|
+
+stick below the cone (the elastic slip |t_T| / eps_N), slide on it. It vanishes with p_c, so
+the traction is continuous where a point enters or leaves contact. After each converged step
+(commit) a node that touches for the first time is anchored where it was before that step, a
+sliding node's anchor follows it to the cone, and a node out of contact lets go. A large mu
+approaches no slip (Abaqus' ROUGH friction) wherever the face is pressed. The anchors live at
+the nodes while the traction is evaluated at the facets' quadrature points: where the contact
+edge or the sliding zone crosses a facet, a step starts slightly out of balance, which the
+indentation study's Newton does not get over (docs/model.md §11); it stays frictionless.
 """
 
 import logging
@@ -32,11 +50,12 @@ from cartilage_fem.parallel import any_rank, assemble_global_scalar, global_max
 logger = logging.getLogger(__name__)
 
 DRAINAGE_CRITERIA = ("contact_force", "gap")  # DrainedOutsideContact.criterion
+SLIP_FLOOR = 1.0e-12  # mm: |s_T| is regularised by it where the slip vanishes (its direction is then moot)
 
 
 @dataclass(frozen=True)
 class RigidSphereContact:
-    """A rigid sphere (an indenter) in frictionless contact with a face, by penalty.
+    """A rigid sphere (an indenter) in contact with a face, by penalty.
 
     Attributes:
         boundary: the face that can touch (name or facet tag).
@@ -51,10 +70,12 @@ class RigidSphereContact:
             sphere swept over the disc, 2R thick: a Newton step that carries the surface more
             than R into it finds the far side's normal (as for the sphere), so R must be large
             against the indentation per step.
+        friction_coefficient: Coulomb's mu (0: frictionless, the default; module docstring).
 
     Raises:
         InputError: radius or penalty not > 0, augmentations < 0, penetration_tolerance not > 0,
-            flat_radius < 0, or a centre(t) that does not return a 3-vector.
+            flat_radius < 0, a friction coefficient not finite and >= 0, or a centre(t) that does
+            not return a 3-vector.
     """
 
     boundary: str | int
@@ -64,8 +85,11 @@ class RigidSphereContact:
     augmentations: int = 0  # Uzawa updates per step (0: pure penalty)
     penetration_tolerance: float = 1.0e-3  # mm; augmenting stops below it
     flat_radius: float = 0.0  # mm; > 0: a flat-ended punch (the sphere swept over a disc)
+    friction_coefficient: float = 0.0  # Coulomb's mu; 0: frictionless
 
     def __post_init__(self):
+        if not (np.isfinite(self.friction_coefficient) and self.friction_coefficient >= 0):
+            raise InputError(f"the friction coefficient must be finite and >= 0, got {self.friction_coefficient}")
         if not self.radius > 0 or not self.penalty > 0:
             raise InputError(f"contact needs radius > 0 and penalty > 0, got {self.radius}, {self.penalty}")
         if not self.flat_radius >= 0:
@@ -205,19 +229,28 @@ class SphereContactTerm:
         msh: the mesh.
         facets: the face's facets.
         degree: the displacement's Lagrange degree (the nodes where penetration is reported and
-            the augmented-Lagrangian multiplier lives).
+            the augmented-Lagrangian multiplier and the friction anchors live).
+        u_n: the displacement of the last converged step (UFL), needed with friction.
 
     Attributes:
-        external_work: the form ∫ p_c n_c · v dA (reference area), subtracted in the residual.
+        external_work: the form ∫ (p_c n_c + t_T) · v dA (reference area), subtracted in the
+            residual (t_T: the friction traction, 0 frictionless).
         multiplier: lambda (MPa) at the face's nodes, None for pure penalty.
         pressure_field: p_c (MPa) at the face's nodes, zero elsewhere, as of the last pressure().
+        anchor, anchored: the friction anchors (mm, relative to the sphere's centre) and
+            whether each node has one (1: in contact since it was set), at the face's nodes;
+            None frictionless.
+
+    Raises:
+        InputError: friction without u_n.
     """
 
-    def __init__(self, condition: RigidSphereContact, u, v, ds, msh, facets, degree: int):
+    def __init__(self, condition: RigidSphereContact, u, v, ds, msh, facets, degree: int, u_n=None):
         self.condition = condition
         self.origin = fem.Constant(msh, np.zeros(3))
         self.engaged = fem.Constant(msh, 1.0)  # 0: the sphere is not there (e.g. while swelling)
         self.centre = fem.Constant(msh, np.asarray(condition.centre(0.0), dtype=float))
+        self.centre_n = fem.Constant(msh, np.asarray(condition.centre(0.0), dtype=float))  # at t - dt
         x = ufl.SpatialCoordinate(msh) + u
         gap, normal = punch_gap(x, self.origin + self.centre, condition.radius, condition.flat_radius)
         self.multiplier = None
@@ -237,19 +270,51 @@ class SphereContactTerm:
         self._pressure_everywhere = fem.Function(V)  # the expression at every node, before masking
         self._pressure_expression = fem.Expression(pressure, points)
         self._face_points = V.tabulate_dof_coordinates()[self._face_dofs]  # reference coordinates
-        self.external_work = pressure * ufl.dot(normal, v) * ds
+        traction = pressure * normal
+        self.anchor = self.anchored = None
+        if condition.friction_coefficient > 0:
+            traction = traction + self._friction_traction(msh, degree, pressure, normal, x, u_n)
+        self.external_work = ufl.dot(traction, v) * ds
         self.pressure_ufl, self.ds = pressure, ds  # p_c and the face's measure, for nodal shares
-        self._force = fem.form(pressure * normal[2] * ds)
+        self._force = fem.form(traction[2] * ds)
         self._area = fem.form(ufl.conditional(ufl.lt(gap, 0.0), 1.0, 0.0) * ds)
         self._comm = msh.comm
 
-    def set_time(self, t: float) -> None:
-        """Move the sphere to centre(t).
+    def _friction_traction(self, msh, degree, pressure, normal, x, u_n):
+        """Coulomb's t_T = -min(eps_N |s_T|, mu p_c) s_T / |s_T| (module docstring), with the anchor
+        field A = s a + (1 - s) (x_n - c_n): a node anchored (s = 1) sticks to its anchor a, one
+        not yet anchored to where it was before the step."""
+        if u_n is None:
+            raise InputError("friction needs the last converged displacement (u_n)")
+        V = fem.functionspace(msh, ("Lagrange", degree, (3,)))
+        self.anchor = fem.Function(V, name="contact_anchor")
+        self.anchored = fem.Function(self._gap.function_space, name="contact_anchored")
+        centre, centre_n = self.origin + self.centre, self.origin + self.centre_n
+        before = ufl.SpatialCoordinate(msh) + u_n - centre_n
+        s = self.anchored
+        relative = x - centre
+        slip = relative - (s * self.anchor + (1.0 - s) * before)
+        slip_t = slip - ufl.dot(slip, normal) * normal
+        size = ufl.sqrt(ufl.dot(slip_t, slip_t) + SLIP_FLOOR**2)
+        cone = self.condition.friction_coefficient * pressure
+        # -eps_N s_T where it sticks, scaled down to the cone where it slides
+        traction = -self.condition.penalty * ufl.min_value(1.0, cone / (self.condition.penalty * size)) * slip_t
+        # nodal values for commit's return mapping
+        points = V.element.interpolation_points
+        self._nodal = {name: (fem.Expression(e, points), fem.Function(V))
+                       for name, e in (("before", before), ("relative", relative), ("normal", normal))}
+        self._cone = (fem.Expression(cone, points), fem.Function(self._gap.function_space))
+        return traction
+
+    def set_time(self, t: float, dt: float | None = None) -> None:
+        """Move the sphere to centre(t) (and, for friction, know where it was at t - dt).
 
         Args:
             t: time (s).
+            dt: the step (s) that ends at t; None: the sphere stood still.
         """
         self.centre.value[:] = self.condition.centre(t)
+        self.centre_n.value[:] = self.condition.centre(t if dt is None else t - dt)
 
     def engage(self, engaged: bool) -> None:
         """Switch the contact on (the default) or off (no contact pressure whatever the gap).
@@ -294,13 +359,38 @@ class SphereContactTerm:
         return True
 
     def internal_state(self) -> tuple:
-        """The multiplier and its last committed value (for restart files); () for pure penalty."""
-        return () if self.multiplier is None else (self.multiplier, self._multiplier_n)
+        """The multiplier and its last committed value, and the friction anchors (for restart
+        files); () for frictionless pure penalty."""
+        multiplier = () if self.multiplier is None else (self.multiplier, self._multiplier_n)
+        return multiplier + (() if self.anchor is None else (self.anchor, self.anchored))
 
     def commit(self) -> None:
-        """Keep the multiplier of the converged step (nothing for pure penalty)."""
+        """Keep the multiplier of the converged step. With friction, the return mapping at the
+        face's nodes: a node that touches for the first time is anchored where it was before the
+        step, a sliding one (eps_N |s_T| > mu p_c) has its anchor moved along the slip to the cone,
+        and one out of contact lets go. Call before the converged state replaces the last one
+        (u_n must still be the state before the step)."""
         if self.multiplier is not None:
             self._multiplier_n.x.array[:] = self.multiplier.x.array
+        if self.anchor is not None:
+            self._return_mapping()
+
+    def _return_mapping(self) -> None:
+        for expression, f in (*self._nodal.values(), self._cone):
+            f.interpolate(expression)
+        cone = self._cone[1].x.array
+        touching = np.zeros(cone.size, dtype=bool)
+        touching[self._face_dofs] = cone[self._face_dofs] > 0.0  # (p_c > 0, engaged)
+        before, relative, normal = (self._nodal[k][1].x.array.reshape(-1, 3) for k in ("before", "relative", "normal"))
+        anchor = self.anchor.x.array.reshape(-1, 3)
+        new = touching & (self.anchored.x.array == 0.0)
+        anchor[new] = before[new]
+        slip = relative - anchor
+        slip -= np.sum(slip * normal, axis=1)[:, None] * normal
+        size = np.linalg.norm(slip, axis=1)
+        sliding = touching & (self.condition.penalty * size > cone)
+        anchor[sliding] += (1.0 - cone[sliding] / (self.condition.penalty * size[sliding]))[:, None] * slip[sliding]
+        self.anchored.x.array[:] = touching.astype(float)
 
     def restore(self) -> None:
         """Back to the multiplier of the last committed step (nothing for pure penalty)."""

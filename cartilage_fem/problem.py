@@ -189,7 +189,7 @@ class BiphasicProblem:
         mass = -((J - J_n) * q + self.dt * ufl.inner(darcy, ufl.grad(q))) * self.dx
         self._value_updates = []  # (Constant, time function) pairs refreshed by set_time
         self.contacts = [SphereContactTerm(c, u, v, self.ds(domain.tag(c.boundary)), msh,
-                                           domain.facets(domain.tag(c.boundary)), d.displacement_degree)
+                                           domain.facets(domain.tag(c.boundary)), d.displacement_degree, u_n)
                          for c in self.boundary_conditions if isinstance(c, RigidSphereContact)]
         terms = {term.condition: term for term in self.contacts}
         external = self._external_load_terms(v, F)
@@ -315,7 +315,7 @@ class BiphasicProblem:
         for prescribed in self._prescribed:
             prescribed.update(t)
         for contact in self.contacts:
-            contact.set_time(t)
+            contact.set_time(t, dt)
 
     def predict(self) -> None:
         """Newton's initial guess for the step set by set_time: the last two states extrapolated.
@@ -389,11 +389,11 @@ class BiphasicProblem:
         The solid's internal variables and the contact multipliers advance with it.
         """
         self.solid.commit_step(self.deformation_gradient)
+        for contact in self.contacts:  # before w_n moves on: rough contact anchors at the state before
+            contact.commit()
         self.w_nm1.x.array[:] = self.w_n.x.array
         self.w_n.x.array[:] = self.w.x.array
         self._last_dt = float(self.dt.value)
-        for contact in self.contacts:
-            contact.commit()
 
     def state_error(self) -> CompactionLimitError | None:
         """The reason the current iterate is physically inadmissible (as an error), or None.
@@ -432,13 +432,20 @@ class BiphasicProblem:
             A dict of name to array, in this rank's local numbering.
         """
         arrays = {f"f{i}": f.x.array.copy() for i, f in enumerate(self._state_functions())}
+        arrays.update({key: f.x.array.copy() for key, f in self._contact_state().items()})
         arrays.update({f"drained{i}": d.drained.copy() for i, d in enumerate(self.contact_drainage)})
         arrays["last_dt"] = np.array([np.nan if self._last_dt is None else self._last_dt])
         return arrays
 
     def _state_functions(self) -> list:
-        return [self.w, self.w_n, self.w_nm1, *self.solid.internal_state(),
-                *(f for contact in self.contacts for f in contact.internal_state())]
+        return [self.w, self.w_n, self.w_nm1, *self.solid.internal_state()]
+
+    def _contact_state(self) -> dict:
+        # Optional in a restart file: a state saved without them (e.g. the free-swollen state,
+        # saved before the indenter arrives, of a frictionless pure-penalty study) has no contact
+        # history, and loads as zero multipliers and no anchors.
+        return {f"contact{i}_{k}": f for i, contact in enumerate(self.contacts)
+                for k, f in enumerate(contact.internal_state())}
 
     def load_state(self, arrays: dict) -> None:
         """Put back what state() returned.
@@ -449,6 +456,8 @@ class BiphasicProblem:
         """
         for i, f in enumerate(self._state_functions()):
             f.x.array[:] = arrays[f"f{i}"]
+        for key, f in self._contact_state().items():
+            f.x.array[:] = arrays[key] if key in arrays else 0.0
         for i, drainage in enumerate(self.contact_drainage):
             drainage.select(arrays[f"drained{i}"])
         last_dt = float(arrays["last_dt"][0])
@@ -462,10 +471,12 @@ class BiphasicProblem:
             arrays: name to array.
 
         Returns:
-            True if every name of state() is there with the same shape (this rank only).
+            True if every name of state() is there with the same shape (this rank only), but
+            for the contact history, which may be missing (it then loads as none).
         """
         own = self.state()
-        return set(own) <= set(arrays) and all(arrays[k].shape == v.shape for k, v in own.items())
+        required = set(own) - set(self._contact_state())
+        return required <= set(arrays) and all(arrays[k].shape == v.shape for k, v in own.items() if k in arrays)
 
     # -- results ----------------------------------------------------------------------------
     def boundary_force(self, boundary: str | int, component: int) -> float:

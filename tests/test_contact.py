@@ -115,3 +115,92 @@ def test_the_contact_pressure_field_and_radius_bracket_are_the_closed_form_at_th
 @pytest.mark.mpi
 def test_the_contact_pressure_field_and_radius_bracket_on_several_ranks(comm):
     test_the_contact_pressure_field_and_radius_bracket_are_the_closed_form_at_the_nodes(comm)
+
+
+def _block_under_a_punch(comm, mu, depth=0.02, ramp_time=1.0):
+    R = 0.5
+    punch = RigidSphereContact("top", R, lambda t: (0.0, 0.0, 0.4 + R - depth * min(t / ramp_time, 1.0)),
+                               1.0e4, flat_radius=3.0, friction_coefficient=mu)
+    return BiphasicProblem(
+        create_box(comm, (1.0, 1.0, 0.4), (4, 4, 2), "hexahedron"),
+        NeoHookeanMatrix(G, N_S0), ConstantPermeability(100.0),  # drained within 0.01 s
+        [bc.Displacement("bottom", component=2), bc.Displacement("x0", component=0),
+         bc.Displacement("y0", component=1), bc.Drained("x1"), bc.Drained("y1"), punch],
+        petsc_options={"snes_atol": 1e-13})
+
+
+def _punch_on_a_free_block(comm, mu):
+    """A flat punch pressed 0.02 mm into the top of a free-standing block, 2 x 2 x 0.4 mm
+    (a quarter modelled; a frictionless base, the sides free and drained) over 1 s, drained
+    throughout (as it flows out, a block's sides move in: held by friction, a top would then
+    end wider than frictionless), held. Returns the top's and the base's lateral displacement at the outer edge (mm)."""
+    ramp_time = 1.0
+    problem = _block_under_a_punch(comm, mu, ramp_time=ramp_time)
+    run(problem, 5.0, TimeStepping(dt_initial=0.1, dt_max=lambda t: 0.1 if t < ramp_time else 1.0))
+    V, _ = problem.displacement.function_space.collapse()
+    ux = problem.displacement.collapse().x.array.reshape(-1, 3)[:, 0]
+    x = V.tabulate_dof_coordinates()
+    edge = np.isclose(x[:, 0], 1.0) & np.isclose(x[:, 1], 0.0)
+    top, base = edge & np.isclose(x[:, 2], 0.4), edge & np.isclose(x[:, 2], 0.0)
+    return global_max(comm, np.abs(ux[top]), empty=0.0), global_max(comm, ux[base], empty=0.0)
+
+
+def test_friction_holds_the_top_of_a_compressed_block(comm):
+    # Frictionless, the block compresses homogeneously (which Q2 represents exactly): the top
+    # widens as much as the base. With mu = 5 the top sticks where it touched, u_x = 0 up to the
+    # penalty's elastic slip tau / eps_N (measured |u_x| 7e-4 of the base's, asserted < 1e-2);
+    # mu = 0.05 lets it slide part of the way.
+    top_free, base_free = _punch_on_a_free_block(comm, 0.0)
+    top_some, _ = _punch_on_a_free_block(comm, 0.05)
+    top_stuck, base_stuck = _punch_on_a_free_block(comm, 5.0)
+    print(f"top / base u_x: frictionless {top_free:.6e} / {base_free:.6e} mm, mu 0.05 {top_some:.3e}, "
+          f"mu 5 {top_stuck:.3e} / {base_stuck:.3e}")
+    assert base_free > 1e-4  # the block widens
+    assert top_free == pytest.approx(base_free, rel=1e-8)
+    assert top_stuck < 1e-2 * base_stuck
+    assert top_stuck < top_some < top_free
+
+
+def test_a_sliding_punch_drags_with_mu_times_its_normal_force(comm):
+    # Coulomb's law where every point slides: a flat punch pressed into a block fixed at its base
+    # (whole block, 1 x 1 x 0.4 mm), then moved sideways by 0.2 mm, drained throughout. The top
+    # follows by the block's shear (~0.015 mm) and slides the rest, 1e4 times the elastic slip
+    # mu p / eps_N, so nearly along x (its sideways motion, ~1e-3 mm, tilts the slip; by
+    # 0.02 mm the drag was 0.75 % short of mu N). The base holds the drag, mu times the punch's
+    # normal force, against its motion.
+    mu, depth, R = 0.3, 0.02, 0.5
+    centre = lambda t: (0.5 + 0.2 * min(max(t - 1.0, 0.0), 1.0), 0.5, 0.4 + R - depth * min(t, 1.0))  # noqa: E731
+    punch = RigidSphereContact("top", R, centre, 1.0e4, flat_radius=3.0, friction_coefficient=mu)
+    problem = BiphasicProblem(
+        create_box(comm, (1.0, 1.0, 0.4), (3, 3, 2), "hexahedron"),
+        NeoHookeanMatrix(G, N_S0), ConstantPermeability(100.0),
+        [bc.Displacement("bottom"), bc.Drained("x0"), bc.Drained("x1"), bc.Drained("y0"), bc.Drained("y1"), punch],
+        petsc_options={"snes_atol": 1e-13})
+    run(problem, 2.0, TimeStepping(dt_initial=0.1, dt_max=0.1))
+    drag, normal = -problem.boundary_force("bottom", 0), problem.boundary_force("bottom", 2)
+    print(f"drag {drag:.6e} N, normal {normal:.6e} N, ratio {drag / normal:.9f}")
+    assert normal > 0.0
+    assert drag / normal == pytest.approx(mu, rel=1e-4)  # measured 1e-9
+
+
+def test_a_bad_friction_coefficient_is_refused():
+    for mu in (-0.1, float("inf")):
+        with pytest.raises(InputError, match="friction coefficient must be finite and >= 0"):
+            RigidSphereContact("top", 1.0, lambda t: (0, 0, 0), 10.0, friction_coefficient=mu)
+
+
+def test_a_state_saved_without_contact_history_loads_into_a_contact_with_friction(comm, tmp_path):
+    # The free-swollen state is saved before the indenter arrives and shared by every loading:
+    # one saved by a frictionless study holds no anchors, and a study with friction starts from
+    # it with none (and the other way round, the anchors are left out).
+    from cartilage_fem.checkpoint import Checkpoint
+
+    frictionless, rough = _block_under_a_punch(comm, 0.0), _block_under_a_punch(comm, 0.5)
+    frictionless.w.x.array[:] = 1e-3
+    Checkpoint(tmp_path / "frictionless", frictionless).save(0.0, 0.0)
+    rough.contacts[0].anchored.x.array[:] = 1.0
+    Checkpoint(tmp_path / "frictionless", rough).load()
+    assert np.all(rough.w.x.array == 1e-3)
+    assert not rough.contacts[0].anchored.x.array.any()
+    Checkpoint(tmp_path / "rough", rough).save(0.0, 0.0)
+    Checkpoint(tmp_path / "rough", frictionless).load()
