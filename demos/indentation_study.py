@@ -52,6 +52,11 @@ def parse_arguments(argv=None):
                         help="mesh: coarse, 5k, 10k or 20k (graded tetrahedra), or l1-l3, r1-r3 (layered "
                              "hexahedra; r1-r3 resolve l in depth under the indenter)")
     parser.add_argument("--cell-type", default=STUDY.cell_type, choices=["tetrahedron", "hexahedron"])
+    parser.add_argument("--displacement-degree", type=int, default=STUDY.displacement_degree, choices=[1, 2],
+                        help="2: Taylor-Hood (P2/P1, Q2/Q1); 1: Q1/Q1 on hexahedra, the paper's element "
+                             "(with --quadrature-degree 2)")
+    parser.add_argument("--quadrature-degree", type=int, default=STUDY.quadrature_degree,
+                        help="of every integral (4: 14 points per tetrahedron, 27 per hexahedron)")
     parser.add_argument("--local", action="store_true", help="local damage (no averaging)")
     parser.add_argument("--length", type=float, default=DAMAGE.length, help="non-local length l, mm")
     parser.add_argument("--max-damage-increment", type=float, default=DAMAGE.max_increment,
@@ -97,6 +102,7 @@ def studies_from(args) -> list[IndentationStudy]:
                                  strain_reference=args.strain_reference)
     base = dataclasses.replace(
         STUDY, indentation_depth=args.depth, level=args.level, cell_type=args.cell_type, min_steps=args.min_steps,
+        displacement_degree=args.displacement_degree, quadrature_degree=args.quadrature_degree,
         penalty=args.penalty, augmentations=args.augmentations, penetration_tolerance=args.penetration_tolerance,
         factorisation_lag=args.factorisation_lag,
         linear_solver=args.linear_solver, parameters=parameters,

@@ -63,6 +63,8 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"study": {"factorisation_reuse": 0}}, r"factorisation_reuse must be >= 1 Krylov iteration, got 0"),
     ({"study": {"drainage_criterion": "pressure"}},
      r"\[study\]: drainage_criterion must be one of \('contact_force', 'gap'\), got 'pressure'"),
+    ({"study": {"displacement_degree": 1}},
+     r"\[study\]: displacement_degree must be 2, or 1 \(Q1/Q1, the paper's C3D8P\) on hexahedra; got 1 on tetrahedron"),
     ({"study": {"quadrature_degree": 3}},
      r"\[study\]: quadrature degree 3 on a tetrahedron has a negative weight, .* use degree 2 or 4"),
     ({"damage": {"quadrature_degree": 3}}, r"quadrature degree 3 on a tetrahedron has a negative weight"),

@@ -13,7 +13,7 @@ from reference_solutions import mow_ramp_stress, neo_hookean_uniaxial_strain_str
 
 from cartilage_fem.boundary_conditions import ramp
 from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix, neo_hookean_lame_parameters
-from cartilage_fem.problem import BiphasicProblem
+from cartilage_fem.problem import BiphasicProblem, Discretisation
 from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -23,13 +23,14 @@ WIDTH = 0.2
 
 
 def axial_stress_history(comm, cells_z, cells_xy, cell_type, stepping, t_end=1000.0, times=TIMES,
-                         petsc_options=None):
+                         petsc_options=None, discretisation=None):
     problem = BiphasicProblem(
         confined_column(comm, width=WIDTH, cells_z=cells_z, cells_xy=cells_xy, cell_type=cell_type),
         NeoHookeanMatrix(G, N_S0),
         ConstantPermeability(K),
         stress_relaxation(ramp(-EPS0, T0)),
         petsc_options=petsc_options,
+        discretisation=discretisation or Discretisation(),
     )
     history = {}
 
@@ -42,14 +43,14 @@ def axial_stress_history(comm, cells_z, cells_xy, cell_type, stepping, t_end=100
     return history
 
 
-def relative_errors(comm, cell_type, cells_z, dt_ramp, growth_rate):
+def relative_errors(comm, cell_type, cells_z, dt_ramp, growth_rate, discretisation=None):
     """|sigma_FE / sigma_Mow - 1| at TIMES. Steps of dt_ramp up to the end of the ramp, then
     dt <= growth_rate (t - t0): the relaxation's time scale after the kink is t - t0."""
     mu, lam = neo_hookean_lame_parameters(G, N_S0)
     H_A = lam + 2 * mu
     tau = 1.0**2 / (H_A * K)
     stepping = TimeStepping(dt_initial=dt_ramp / 4, dt_max=lambda t: max(dt_ramp, growth_rate * (t - T0)))
-    stress = axial_stress_history(comm, cells_z, 1, cell_type, stepping)
+    stress = axial_stress_history(comm, cells_z, 1, cell_type, stepping, discretisation=discretisation)
     reference = np.array([mow_ramp_stress(t, T0, tau) for t in TIMES])
     return np.abs(np.array([stress[t] for t in TIMES]) / (H_A * EPS0) / reference - 1)
 
@@ -70,6 +71,18 @@ def test_ramp_and_relaxation_against_mow_1980_tetrahedra(comm):
     fine = relative_errors(comm, "tetrahedron", 16, dt_ramp=1.0, growth_rate=0.05)
     assert fine[0] < 2.5e-2
     assert fine[1:].max() < 1.0e-2
+
+
+def test_ramp_and_relaxation_against_mow_1980_equal_order_hexahedra(comm):
+    # Q1/Q1 with 2 x 2 x 2 Gauss points, the paper's element (Abaqus C3D8P; the study's
+    # displacement_degree = 1). Measured max relative errors at t = 10 s and from t = 25 s on:
+    # 16 cells 2.0e-2 and 1.2e-2, 32 cells 1.1e-2 and 6.5e-3 (Q2/Q1 above: 2.0e-2 and 8.1e-3 at 16).
+    q1 = Discretisation(displacement_degree=1, quadrature_degree=2)
+    coarse = relative_errors(comm, "hexahedron", 16, dt_ramp=2.0, growth_rate=0.1, discretisation=q1)
+    fine = relative_errors(comm, "hexahedron", 32, dt_ramp=1.0, growth_rate=0.05, discretisation=q1)
+    assert fine[0] < 1.5e-2
+    assert fine[1:].max() < 1.0e-2
+    assert coarse.max() > 1.5 * fine.max()  # the error falls with the mesh
 
 
 def test_relaxed_stress_is_aggregate_modulus_times_strain(comm):

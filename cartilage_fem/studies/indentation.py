@@ -108,6 +108,10 @@ class IndentationStudy:
         factorisation_reuse: None, or m: keep an LU factorisation across Newton iterations and
             steps while GMRES preconditioned by it solves within m iterations
             (solver.NewtonSolver); needs linear_solver "lu" and factorisation_lag 1.
+        displacement_degree: the Lagrange degree of u (problem.Discretisation): 2 (the default:
+            P2/P1 or Q2/Q1, Taylor-Hood) or 1, equal-order Q1/Q1 on hexahedra, the paper's
+            element (Abaqus C3D8P; with quadrature_degree 2 its 2 x 2 x 2 Gauss points). Equal
+            order is not inf-sup stable; benchmarks/measured/validation/r1_q1q1 compares it.
         quadrature_degree: of every integral and of the material's quadrature fields
             (problem.Discretisation).
         extrapolate: Newton starts each step from the last two states extrapolated
@@ -136,9 +140,9 @@ class IndentationStudy:
         InputError: a rate not > 0, an indentation depth outside (0, thickness), an indenter not
             smaller than the plug, min_steps < 1, penalty not > 0, augmentations < 0,
             penetration_tolerance not > 0, factorisation_lag < 1, quadrature_degree < 1 or a rule with a
-            negative weight on the level's cells (quadrature.check_positive_weights), an unknown
-            linear_solver, depth_from or drainage_criterion, or a factorisation lag with the
-            fieldsplit solver.
+            negative weight on the level's cells (quadrature.check_positive_weights), a
+            displacement_degree other than 2, or 1 on hexahedra, an unknown linear_solver,
+            depth_from or drainage_criterion, or a factorisation lag with the fieldsplit solver.
     """
 
     rate: float = 5.0
@@ -158,6 +162,7 @@ class IndentationStudy:
     hold_time: float = 0.0
     factorisation_lag: int | None = None
     factorisation_reuse: int | None = None
+    displacement_degree: int = 2
     quadrature_degree: int = 4
     extrapolate: bool = True
     drainage_prediction: bool = False
@@ -192,9 +197,13 @@ class IndentationStudy:
             raise InputError("need augmentations >= 0 and penetration_tolerance > 0")
         check_factorisation_rule(1 if self.factorisation_lag is None else self.factorisation_lag,
                                  self.factorisation_reuse)
-        Discretisation(quadrature_degree=self.quadrature_degree)  # raises for a degree < 1
+        self.discretisation  # raises for a degree < 1
         if self.cell_type in ("tetrahedron", "hexahedron"):  # (the mesh checks the name)
             cell = basix.CellType["hexahedron" if self.level in LAYERED_LEVELS else self.cell_type]
+            hexahedra = cell == basix.CellType.hexahedron
+            if self.displacement_degree not in (1, 2) or (self.displacement_degree == 1 and not hexahedra):
+                raise InputError(f"displacement_degree must be 2, or 1 (Q1/Q1, the paper's C3D8P) on hexahedra; "
+                                 f"got {self.displacement_degree!r} on {cell.name}")
             for degree in {self.quadrature_degree, self.damage.quadrature_degree or self.quadrature_degree}:
                 check_positive_weights(cell, degree)  # before the mesh is built
         linear_solver_options(self.linear_solver)  # raises for an unknown solver
@@ -207,6 +216,11 @@ class IndentationStudy:
                              f"{self.linear_solver!r} set factorisation_lag = 1")
         if self.factorisation_reuse is not None and self.linear_solver != "lu":
             raise InputError("factorisation_reuse keeps an LU factorisation: it needs linear_solver 'lu'")
+
+    @property
+    def discretisation(self) -> Discretisation:
+        """The element and quadrature degrees (pressure degree 1)."""
+        return Discretisation(displacement_degree=self.displacement_degree, quadrature_degree=self.quadrature_degree)
 
     @property
     def footprint_radius(self) -> float:
@@ -337,7 +351,7 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     missing = [name for name in REQUIRED_BOUNDARIES if name not in domain.boundaries]
     if missing:
         raise InputError(f"the mesh lacks the boundary tags {missing} (needs {list(REQUIRED_BOUNDARIES)})")
-    discretisation = Discretisation(quadrature_degree=study.quadrature_degree)
+    discretisation = study.discretisation
     if study.depth_from == "mesh":
         depth = depth_from_surfaces(domain, surface="top", bone="bottom")
         fibres = FibreNetwork.arcade(depth, study.arcade, normal=surface_normal(depth))
