@@ -21,11 +21,11 @@ pressure, so a moderate eps_N reaches a small penetration.
 Coulomb's law with a coefficient mu, by a tangential penalty with the normal one's eps_N. Each
 node of the face keeps an anchor a, the point of the sphere (relative to its centre) it sticks
 to: where it first touched, moved along with it where it slides. With the slip
-s_T = P_T ((x - c) - a), P_T = I - n_c ⊗ n_c, the tangential traction is
+s_T = P_T ((x - c) - a), P_T = I - n_c ⊗ n_c, the tangential traction is::
 
     t_T = -min(eps_N |s_T|, mu p_c) s_T / |s_T|
 
-stick below the cone (the elastic slip |t_T| / eps_N), slide on it. It vanishes with p_c, so
+stick below the cone (the elastic slip ``|t_T| / eps_N``), slide on it. It vanishes with p_c, so
 the traction is continuous where a point enters or leaves contact. After each converged step
 (commit) a node that touches for the first time is anchored where it was before that step, a
 sliding node's anchor follows it to the cone, and a node out of contact lets go. A large mu
@@ -281,7 +281,7 @@ class SphereContactTerm:
         self._comm = msh.comm
 
     def _friction_traction(self, msh, degree, pressure, normal, x, u_n):
-        """Coulomb's t_T = -min(eps_N |s_T|, mu p_c) s_T / |s_T| (module docstring), with the anchor
+        """Coulomb's ``t_T = -min(eps_N |s_T|, mu p_c) s_T / |s_T|`` (module docstring), with the anchor
         field A = s a + (1 - s) (x_n - c_n): a node anchored (s = 1) sticks to its anchor a, one
         not yet anchored to where it was before the step."""
         if u_n is None:
@@ -367,7 +367,7 @@ class SphereContactTerm:
     def commit(self) -> None:
         """Keep the multiplier of the converged step. With friction, the return mapping at the
         face's nodes: a node that touches for the first time is anchored where it was before the
-        step, a sliding one (eps_N |s_T| > mu p_c) has its anchor moved along the slip to the cone,
+        step, a sliding one (``eps_N |s_T| > mu p_c``) has its anchor moved along the slip to the cone,
         and one out of contact lets go. Call before the converged state replaces the last one
         (u_n must still be the state before the step)."""
         if self.multiplier is not None:
