@@ -111,7 +111,8 @@ class IndentationStudy:
         displacement_degree: the Lagrange degree of u (problem.Discretisation): 2 (the default:
             P2/P1 or Q2/Q1, Taylor-Hood) or 1, equal-order Q1/Q1 on hexahedra, the paper's
             element (Abaqus C3D8P; with quadrature_degree 2 its 2 x 2 x 2 Gauss points). Equal
-            order is not inf-sup stable; benchmarks/measured/validation/r1_q1q1 compares it.
+            order is not inf-sup stable (docs/validation.md compares it with Q2/Q1 on the
+            layered plugs, benchmarks/measured/validation/r*_q1q1_*).
         quadrature_degree: of every integral and of the material's quadrature fields
             (problem.Discretisation).
         extrapolate: Newton starts each step from the last two states extrapolated
