@@ -29,10 +29,12 @@ stick below the cone (the elastic slip ``|t_T| / eps_N``), slide on it. It vanis
 the traction is continuous where a point enters or leaves contact. After each converged step
 (commit) a node that touches for the first time is anchored where it was before that step, a
 sliding node's anchor follows it to the cone, and a node out of contact lets go. A large mu
-approaches no slip (Abaqus' ROUGH friction) wherever the face is pressed. The anchors live at
-the nodes while the traction is evaluated at the facets' quadrature points: where the contact
-edge or the sliding zone crosses a facet, a step starts slightly out of balance, which the
-indentation study's Newton does not get over (docs/model.md §11); it stays frictionless.
+approaches no slip (Abaqus' ROUGH friction) wherever the face is pressed. The friction term is
+integrated at the facets' nodes (Gauss-Lobatto points, the Lagrange nodes of a quadrilateral
+facet), where the anchors and the return mapping live; at Gauss points instead, each step
+started out of balance where the contact edge or the sliding zone crossed a facet. Hence
+friction needs hexahedra. The indentation study does not use it yet: on the layered plug Newton
+cycles between two states at 12 % compression (docs/model.md §11).
 """
 
 import logging
@@ -42,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 import ufl
 from dolfinx import fem, la
+from dolfinx import mesh as dmesh
 from scipy.spatial import cKDTree
 
 from cartilage_fem.errors import InputError
@@ -50,6 +53,7 @@ from cartilage_fem.parallel import any_rank, assemble_global_scalar, global_max
 logger = logging.getLogger(__name__)
 
 DRAINAGE_CRITERIA = ("contact_force", "gap")  # DrainedOutsideContact.criterion
+CONE_ROUNDING = 0.1  # the stick-slip corner's rounding (the traction 5 % below the cone at the corner)
 SLIP_FLOOR = 1.0e-12  # mm: |s_T| is regularised by it where the slip vanishes (its direction is then moot)
 
 
@@ -270,13 +274,19 @@ class SphereContactTerm:
         self._pressure_everywhere = fem.Function(V)  # the expression at every node, before masking
         self._pressure_expression = fem.Expression(pressure, points)
         self._face_points = V.tabulate_dof_coordinates()[self._face_dofs]  # reference coordinates
-        traction = pressure * normal
+        normal_traction = pressure * normal
+        self.external_work = ufl.dot(normal_traction, v) * ds
+        force = normal_traction[2] * ds
         self.anchor = self.anchored = None
         if condition.friction_coefficient > 0:
-            traction = traction + self._friction_traction(msh, degree, pressure, normal, x, u_n)
-        self.external_work = ufl.dot(traction, v) * ds
+            friction = self._friction_traction(msh, degree, pressure, normal, x, u_n)
+            # at the face's nodes (Gauss-Lobatto points: the Lagrange nodes of a quadrilateral
+            # facet), where the anchors and the return mapping live
+            nodal = ds.reconstruct(metadata={"quadrature_rule": "GLL", "quadrature_degree": 2 * degree - 1})
+            self.external_work = self.external_work + ufl.dot(friction, v) * nodal
+            force = force + friction[2] * nodal
         self.pressure_ufl, self.ds = pressure, ds  # p_c and the face's measure, for nodal shares
-        self._force = fem.form(traction[2] * ds)
+        self._force = fem.form(force)
         self._area = fem.form(ufl.conditional(ufl.lt(gap, 0.0), 1.0, 0.0) * ds)
         self._comm = msh.comm
 
@@ -286,6 +296,9 @@ class SphereContactTerm:
         not yet anchored to where it was before the step."""
         if u_n is None:
             raise InputError("friction needs the last converged displacement (u_n)")
+        if msh.topology.cell_type != dmesh.CellType.hexahedron:
+            raise InputError("friction needs hexahedra: it is integrated at the facets' nodes (Gauss-Lobatto "
+                             "points), which a triangle's Lagrange nodes are not")
         V = fem.functionspace(msh, ("Lagrange", degree, (3,)))
         self.anchor = fem.Function(V, name="contact_anchor")
         self.anchored = fem.Function(self._gap.function_space, name="contact_anchored")
@@ -297,8 +310,14 @@ class SphereContactTerm:
         slip_t = slip - ufl.dot(slip, normal) * normal
         size = ufl.sqrt(ufl.dot(slip_t, slip_t) + SLIP_FLOOR**2)
         cone = self.condition.friction_coefficient * pressure
-        # -eps_N s_T where it sticks, scaled down to the cone where it slides
-        traction = -self.condition.penalty * ufl.min_value(1.0, cone / (self.condition.penalty * size)) * slip_t
+        # -eps_N s_T where it sticks, scaled down to the cone where it slides: min(1, q) with its
+        # corner rounded by d = CONE_ROUNDING (Newton cycled between the branches at a point on
+        # the cone otherwise), exact as q -> 0 (sliding far; 0 out of contact) and q -> inf
+        # (stick), 1 / (1 + d / 2) at the corner q = 1
+        q = cone / (self.condition.penalty * size)
+        d = CONE_ROUNDING
+        share = 0.5 * (1.0 + q - ufl.sqrt((1.0 - q) ** 2 + d**2 * q)) / (1.0 - d**2 / 4)
+        traction = -self.condition.penalty * share * slip_t
         # nodal values for commit's return mapping
         points = V.element.interpolation_points
         self._nodal = {name: (fem.Expression(e, points), fem.Function(V))

@@ -180,7 +180,7 @@ def test_a_sliding_punch_drags_with_mu_times_its_normal_force(comm):
     drag, normal = -problem.boundary_force("bottom", 0), problem.boundary_force("bottom", 2)
     print(f"drag {drag:.6e} N, normal {normal:.6e} N, ratio {drag / normal:.9f}")
     assert normal > 0.0
-    assert drag / normal == pytest.approx(mu, rel=1e-4)  # measured 1e-9
+    assert drag / normal == pytest.approx(mu, rel=1e-4)  # measured 2e-6 (the rounded cone corner)
 
 
 def test_a_bad_friction_coefficient_is_refused():
@@ -204,3 +204,10 @@ def test_a_state_saved_without_contact_history_loads_into_a_contact_with_frictio
     assert not rough.contacts[0].anchored.x.array.any()
     Checkpoint(tmp_path / "rough", rough).save(0.0, 0.0)
     Checkpoint(tmp_path / "rough", frictionless).load()
+
+
+def test_friction_on_tetrahedra_is_refused(comm):
+    punch = RigidSphereContact("top", 0.5, lambda t: (0.0, 0.0, 0.9), 1.0e4, friction_coefficient=0.1)
+    with pytest.raises(InputError, match="friction needs hexahedra"):
+        BiphasicProblem(create_box(comm, (1.0, 1.0, 0.4), (1, 1, 1), "tetrahedron"), NeoHookeanMatrix(G, N_S0),
+                        ConstantPermeability(1.0), [bc.Displacement("bottom"), punch])
