@@ -25,7 +25,8 @@ s_T = P_T ((x - c) - a), P_T = I - n_c ⊗ n_c, the tangential traction is::
 
     t_T = -min(eps_N |s_T|, mu p_c) s_T / |s_T|
 
-stick below the cone (the elastic slip ``|t_T| / eps_N``), slide on it. It vanishes with p_c, so
+stick below the cone (the elastic slip ``|t_T| / eps_N``), slide on it (the corner between the
+two rounded by CONE_ROUNDING, where Newton otherwise cycled). It vanishes with p_c, so
 the traction is continuous where a point enters or leaves contact. After each converged step
 (commit) a node that touches for the first time is anchored where it was before that step, a
 sliding node's anchor follows it to the cone, and a node out of contact lets go. A large mu

@@ -133,7 +133,8 @@ def _punch_on_a_free_block(comm, mu):
     """A flat punch pressed 0.02 mm into the top of a free-standing block, 2 x 2 x 0.4 mm
     (a quarter modelled; a frictionless base, the sides free and drained) over 1 s, drained
     throughout (as it flows out, a block's sides move in: held by friction, a top would then
-    end wider than frictionless), held. Returns the top's and the base's lateral displacement at the outer edge (mm)."""
+    end wider than frictionless), and held. Returns the top's and the base's lateral
+    displacement at the outer edge (mm)."""
     ramp_time = 1.0
     problem = _block_under_a_punch(comm, mu, ramp_time=ramp_time)
     run(problem, 5.0, TimeStepping(dt_initial=0.1, dt_max=lambda t: 0.1 if t < ramp_time else 1.0))
@@ -148,7 +149,7 @@ def _punch_on_a_free_block(comm, mu):
 def test_friction_holds_the_top_of_a_compressed_block(comm):
     # Frictionless, the block compresses homogeneously (which Q2 represents exactly): the top
     # widens as much as the base. With mu = 5 the top sticks where it touched, u_x = 0 up to the
-    # penalty's elastic slip tau / eps_N (measured |u_x| 7e-4 of the base's, asserted < 1e-2);
+    # penalty's elastic slip tau / eps_N (measured |u_x| 5e-4 of the base's, asserted < 1e-2);
     # mu = 0.05 lets it slide part of the way.
     top_free, base_free = _punch_on_a_free_block(comm, 0.0)
     top_some, _ = _punch_on_a_free_block(comm, 0.05)
