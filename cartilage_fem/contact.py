@@ -25,8 +25,7 @@ s_T = P_T ((x - c) - a), P_T = I - n_c ⊗ n_c, the tangential traction is::
 
     t_T = -min(eps_N |s_T|, mu p_c) s_T / |s_T|
 
-stick below the cone (the elastic slip ``|t_T| / eps_N``), slide on it (the corner between the
-two rounded by CONE_ROUNDING, where Newton otherwise cycled). It vanishes with p_c, so
+stick below the cone (the elastic slip ``|t_T| / eps_N``), slide on it. It vanishes with p_c, so
 the traction is continuous where a point enters or leaves contact. After each converged step
 (commit) a node that touches for the first time is anchored where it was before that step, a
 sliding node's anchor follows it to the cone, and a node out of contact lets go. A large mu
@@ -54,7 +53,6 @@ from cartilage_fem.parallel import any_rank, assemble_global_scalar, global_max
 logger = logging.getLogger(__name__)
 
 DRAINAGE_CRITERIA = ("contact_force", "gap")  # DrainedOutsideContact.criterion
-CONE_ROUNDING = 0.1  # the stick-slip corner's rounding (the traction 5 % below the cone at the corner)
 SLIP_FLOOR = 1.0e-12  # mm: |s_T| is regularised by it where the slip vanishes (its direction is then moot)
 
 
@@ -311,14 +309,8 @@ class SphereContactTerm:
         slip_t = slip - ufl.dot(slip, normal) * normal
         size = ufl.sqrt(ufl.dot(slip_t, slip_t) + SLIP_FLOOR**2)
         cone = self.condition.friction_coefficient * pressure
-        # -eps_N s_T where it sticks, scaled down to the cone where it slides: min(1, q) with its
-        # corner rounded by d = CONE_ROUNDING (Newton cycled between the branches at a point on
-        # the cone otherwise), exact as q -> 0 (sliding far; 0 out of contact) and q -> inf
-        # (stick), 1 / (1 + d / 2) at the corner q = 1
-        q = cone / (self.condition.penalty * size)
-        d = CONE_ROUNDING
-        share = 0.5 * (1.0 + q - ufl.sqrt((1.0 - q) ** 2 + d**2 * q)) / (1.0 - d**2 / 4)
-        traction = -self.condition.penalty * share * slip_t
+        # -eps_N s_T where it sticks, scaled down to the cone where it slides
+        traction = -self.condition.penalty * ufl.min_value(1.0, cone / (self.condition.penalty * size)) * slip_t
         # nodal values for commit's return mapping
         points = V.element.interpolation_points
         self._nodal = {name: (fem.Expression(e, points), fem.Function(V))

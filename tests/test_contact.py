@@ -181,7 +181,7 @@ def test_a_sliding_punch_drags_with_mu_times_its_normal_force(comm):
     drag, normal = -problem.boundary_force("bottom", 0), problem.boundary_force("bottom", 2)
     print(f"drag {drag:.6e} N, normal {normal:.6e} N, ratio {drag / normal:.9f}")
     assert normal > 0.0
-    assert drag / normal == pytest.approx(mu, rel=1e-4)  # measured 2e-6 (the rounded cone corner)
+    assert drag / normal == pytest.approx(mu, rel=1e-4)  # measured 1e-9
 
 
 def test_a_bad_friction_coefficient_is_refused():
