@@ -315,7 +315,6 @@ class SphereContactTerm:
         points = V.element.interpolation_points
         self._nodal = {name: (fem.Expression(e, points), fem.Function(V))
                        for name, e in (("before", before), ("relative", relative), ("normal", normal))}
-        self._cone = (fem.Expression(cone, points), fem.Function(self._gap.function_space))
         return traction
 
     def set_time(self, t: float, dt: float | None = None) -> None:
@@ -388,9 +387,10 @@ class SphereContactTerm:
             self._return_mapping()
 
     def _return_mapping(self) -> None:
-        for expression, f in (*self._nodal.values(), self._cone):
+        for expression, f in self._nodal.values():
             f.interpolate(expression)
-        cone = self._cone[1].x.array
+        self._pressure_everywhere.interpolate(self._pressure_expression)
+        cone = self.condition.friction_coefficient * self._pressure_everywhere.x.array
         touching = np.zeros(cone.size, dtype=bool)
         touching[self._face_dofs] = cone[self._face_dofs] > 0.0  # (p_c > 0, engaged)
         before, relative, normal = (self._nodal[k][1].x.array.reshape(-1, 3) for k in ("before", "relative", "normal"))

@@ -389,7 +389,7 @@ class BiphasicProblem:
         The solid's internal variables and the contact multipliers advance with it.
         """
         self.solid.commit_step(self.deformation_gradient)
-        for contact in self.contacts:  # before w_n moves on: rough contact anchors at the state before
+        for contact in self.contacts:  # before w_n moves on: friction anchors at the state before the step
             contact.commit()
         self.w_nm1.x.array[:] = self.w_n.x.array
         self.w_n.x.array[:] = self.w.x.array
