@@ -19,7 +19,7 @@ import os
 from pathlib import Path
 
 import numpy as np
-from cartilage_fem.errors import InputError
+from cartilage_fem.errors import InputError, OutputError
 from cartilage_fem.parallel import any_rank
 
 
@@ -95,25 +95,46 @@ class Checkpoint:
             t: the time of the accepted step (s).
             dt: the step size to continue with (s).
             **counters: JSON-writable numbers kept in meta.json (e.g. steps, newton_iterations).
+
+        Raises:
+            OutputError: on every rank, when a file could not be written (a full disk); the
+                last complete checkpoint stays loadable.
         """
         if self._comm.rank == 0:
             self.directory.mkdir(parents=True, exist_ok=True)
         previous = self._saved_generation()
         generation = 0 if previous is None else previous + 1
         rank_file = self._rank_file(generation)
-        partial = rank_file.with_suffix(".partial.npz")
-        np.savez(partial, **self._arrays())
-        os.replace(partial, rank_file)
-        self._comm.barrier()  # every rank file of this generation is complete
-        if self._comm.rank == 0:
-            meta = {"t": t, "dt": dt, "ranks": self._comm.size, "generation": generation, **counters}
-            partial = self._meta_file.with_suffix(".partial")
-            partial.write_text(json.dumps(meta, indent=2))
-            os.replace(partial, self._meta_file)
-        self._comm.barrier()  # meta.json names this generation: the older files can go
+        self._write_collectively(rank_file, lambda partial: np.savez(partial, **self._arrays()), previous)
+        # every rank file of this generation is complete
+        meta = {"t": t, "dt": dt, "ranks": self._comm.size, "generation": generation, **counters}
+        self._write_collectively(self._meta_file if self._comm.rank == 0 else None,
+                                 lambda partial: partial.write_text(json.dumps(meta, indent=2)), previous)
+        # meta.json names this generation: the older files can go
         for old in self.directory.glob(f"rank{self._comm.rank}.*npz"):
             if old != rank_file:
                 old.unlink(missing_ok=True)
+
+    def _write_collectively(self, path: Path | None, write, previous: int | None) -> None:
+        """write(partial) then rename it to path (None: this rank writes nothing); collective.
+
+        Raises:
+            OutputError: on every rank, if the write failed on any (naming the file and the
+                system's reason); the partial file is removed and the last checkpoint stays.
+        """
+        failure = None
+        if path is not None:
+            partial = path.with_name(path.stem + ".partial" + path.suffix)
+            try:
+                write(partial)
+                os.replace(partial, path)
+            except OSError as error:
+                partial.unlink(missing_ok=True)
+                failure = f"{path}: {error.strerror or error}"
+        failures = [f for f in self._comm.allgather(failure) if f is not None]
+        if failures:
+            kept = "none was complete before" if previous is None else f"the previous one (save {previous}) is intact"
+            raise OutputError(f"could not write the checkpoint ({'; '.join(failures)}); {kept} and resumes the run")
 
     def load(self) -> dict:
         """Put the saved state into the problem; returns the saved time, step size and counters.

@@ -6,8 +6,11 @@ write a mesh::
     cartilage-fem report results/indentation      table.md/.csv and the figures
     cartilage-fem mesh --level 10k --out plug.msh (or --layered l3, or --dome)
 
-A bad input (configuration key, value, file) prints one line naming it and exits with status 2,
-before any mesh is built.
+A bad input (configuration key, value, file, an output directory that cannot be written, a
+directory another run holds, a resume with other settings) prints one line naming it and exits
+with status 2, before any mesh is built. A run that fails on the way (Newton at the smallest step,
+NaN in the state, a full disk) prints one line and exits with status 1, keeping what it wrote and
+its last checkpoint. Under MPI an error on one rank ends every rank (collective.collective_errors).
 """
 
 import argparse
@@ -17,10 +20,12 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from cartilage_fem.errors import InputError
+from cartilage_fem.collective import collective_errors
+from cartilage_fem.errors import ConvergenceError, InputError, OutputError
 from cartilage_fem.geometry import read_gmsh, write_dome, write_layered_plug, write_quarter_plug
 from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
+from cartilage_fem.run_directory import RunLock, check_readable_file, check_writable_directory
 from cartilage_fem.studies.config import SINGLE_STUDIES, load_config, resolved, single_study_kind
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
@@ -35,8 +40,25 @@ def run(args) -> int:
     config = load_config(args.config)
     comm = MPI.COMM_WORLD
     configure_logging(config.log_level)
-    domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
-    write_json(config.directory / "config.json", resolved(config), comm)
+    check_paths(config, comm)
+    with RunLock(config.directory, comm):
+        domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
+        write_json(config.directory / "config.json", resolved(config), comm)
+        run_studies(config, domain, comm, resume=args.resume)
+    return 0
+
+
+def check_paths(config, comm) -> None:
+    """The mesh is readable and the output directories writable (InputError on every rank)."""
+    if config.mesh is not None:
+        check_readable_file(config.mesh, comm, "study.mesh")
+    check_writable_directory(config.directory, comm, "output.directory")
+    if config.swollen_cache is not None:
+        check_writable_directory(config.swollen_cache, comm, "output.swollen_cache")
+
+
+def run_studies(config, domain, comm, resume: bool) -> None:
+    """Every study of a checked configuration, one after the other."""
     for study in config.studies:
         kind = single_study_kind(study)
         if kind is not None:  # one run, into the configuration's output directory
@@ -46,9 +68,8 @@ def run(args) -> int:
         if isinstance(study, UnconfinedCompressionStudy):
             run_unconfined_compression(study, out, comm)
         else:
-            run_study(study, out, comm, domain=domain, resume=config.resume or args.resume,
+            run_study(study, out, comm, domain=domain, resume=config.resume or resume,
                       swollen_cache=config.swollen_cache, vtx=config.vtx)
-    return 0
 
 
 def sweep(args) -> int:
@@ -56,7 +77,11 @@ def sweep(args) -> int:
     swept = load_sweep(args.config)
     comm = MPI.COMM_WORLD
     configure_logging(swept.cases[0].config.log_level)
-    rows = run_sweep(swept, comm, resume=args.resume)
+    for case in swept.cases:
+        check_paths(case.config, comm)
+    check_writable_directory(swept.directory, comm, "the sweep's output.directory")
+    with RunLock(swept.directory, comm):
+        rows = run_sweep(swept, comm, resume=args.resume)
     if comm.rank == 0:
         print(swept.directory / "sweep.md")
     return 0 if all(row["complete"] for row in rows) else 1
@@ -117,14 +142,17 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    """The command line; returns the exit status (2 for bad input, with one line on stderr)."""
+    """The command line; returns the exit status: 2 for bad input, 1 for a run that failed on the
+    way (each with one line on stderr, from rank 0). An error on some ranks only ends the job."""
     args = parser().parse_args(argv)
+    comm = MPI.COMM_WORLD
     try:
-        return args.action(args)
-    except InputError as error:
-        if MPI.COMM_WORLD.rank == 0:
+        with collective_errors(comm):
+            return args.action(args)
+    except (InputError, ConvergenceError, OutputError) as error:
+        if comm.rank == 0:
             print(f"cartilage-fem: error: {error}", file=sys.stderr)
-        return 2
+        return 2 if isinstance(error, InputError) else 1
 
 
 if __name__ == "__main__":

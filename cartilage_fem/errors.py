@@ -19,3 +19,13 @@ class CompactionLimitError(ConvergenceError):
     The compressible neo-Hookean law of Eq. 2 has a barrier at J = n_s0: no finite load compresses
     the mixture below the volume of its solid constituent, so a load asking for it is impossible.
     """
+
+
+class NonFiniteStateError(ConvergenceError):
+    """A converged step left NaN or Inf in a field or an internal variable (e.g. a user law
+    evaluated past its range): the run stops at that step, its last checkpoint intact."""
+
+
+class OutputError(RuntimeError):
+    """A result or restart file could not be written (a full disk, a lost mount): the files
+    written before it, the last complete checkpoint included, are intact."""

@@ -24,7 +24,7 @@ from dolfinx import default_scalar_type, fem
 
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.contact import ContactDrainage, DrainedOutsideContact, RigidSphereContact, SphereContactTerm
-from cartilage_fem.errors import CompactionLimitError, InputError
+from cartilage_fem.errors import CompactionLimitError, InputError, NonFiniteStateError
 from cartilage_fem.geometry.domain import Domain
 from cartilage_fem.kinematics import deformation_gradient, nominal_stress, right_cauchy_green, volume_ratio
 from cartilage_fem.materials.base import ModelContext, PermeabilityModel, SolidModel
@@ -420,6 +420,38 @@ class BiphasicProblem:
             An error (e.g. DamageIncrementError; returned, not raised), or None.
         """
         return self.solid.step_error(self.deformation_gradient)
+
+    def nonfinite_error(self) -> NonFiniteStateError | None:
+        """NaN or Inf in the state or the solid's internal variables, as an error naming each
+        field and the ranks it is on (returned, not raised), or None; collective.
+
+        Returns:
+            A NonFiniteStateError, or None where every owned value is finite.
+        """
+        here = [name for name, values in self._owned_fields() if not np.isfinite(values).all()]
+        found = self.domain.mesh.comm.allgather(here)
+        ranks = {}
+        for rank, names in enumerate(found):
+            for name in names:
+                ranks.setdefault(name, []).append(rank)
+        if not ranks:
+            return None
+        where = "; ".join(f"{name} on rank(s) {', '.join(map(str, on))}" for name, on in ranks.items())
+        return NonFiniteStateError(f"NaN or Inf in {where}")
+
+    def _owned_fields(self):
+        """(name, owned values) of the displacement, the pressure and each internal variable."""
+        if not hasattr(self, "_subspace_dofs"):
+            self._subspace_dofs = []
+            for i, name in enumerate(("displacement", "pressure")):
+                _, dofs = self.W.sub(i).collapse()
+                dofs = np.asarray(dofs)
+                self._subspace_dofs.append((name, dofs[dofs < self.W.dofmap.index_map.size_local
+                                                       * self.W.dofmap.index_map_bs]))
+        yield from ((name, self.w.x.array[dofs]) for name, dofs in self._subspace_dofs)
+        for f in self.solid.internal_state():
+            x = f.x
+            yield f.name, x.array[: x.index_map.size_local * x.block_size]
 
     # -- restart ----------------------------------------------------------------------------
     def state(self) -> dict[str, np.ndarray]:

@@ -5,6 +5,10 @@ from dolfinx import fem
 
 from cartilage_fem.errors import InputError
 
+# The largest quadrature degree accepted: its rules have hundreds of points per cell already (a
+# kernel that size takes minutes to compile), and basix has none beyond its own limit.
+MAX_QUADRATURE_DEGREE = 20
+
 
 def check_positive_weights(cell: basix.CellType, degree: int) -> None:
     """Refuse a quadrature rule with a weight <= 0 before anything is built on it.
@@ -14,8 +18,12 @@ def check_positive_weights(cell: basix.CellType, degree: int) -> None:
     have a negative one: degree 3 (Keast's five points, a weight of -2/15), 7 and 8.
 
     Raises:
-        InputError: naming the cell, the degree and the nearest degrees with positive weights.
+        InputError: naming the cell, the degree and the nearest degrees with positive weights;
+            a degree above MAX_QUADRATURE_DEGREE.
     """
+    if degree > MAX_QUADRATURE_DEGREE:
+        raise InputError(f"quadrature degree {degree} is beyond the largest accepted, {MAX_QUADRATURE_DEGREE}")
+
     def positive(d: int) -> bool:
         return bool(basix.make_quadrature(cell, d)[1].min() > 0)
 

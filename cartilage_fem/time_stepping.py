@@ -144,7 +144,9 @@ def run(
 
     Raises:
         ConvergenceError: a step failed even at dt_min (after restoring the last converged state);
-            CompactionLimitError when the load asks for J <= n_s0, which no finite stress reaches.
+            CompactionLimitError when the load asks for J <= n_s0, which no finite stress reaches;
+            NonFiniteStateError at once when a converged step leaves NaN or Inf in the state or
+            an internal variable (the step is not recorded: on_step is not called).
         InputError: t_end <= t_start.
     """
     if not t_end > t_start:
@@ -197,6 +199,9 @@ def run(
                 )
         with stage("commit"):
             problem.commit()
+        nonfinite = problem.nonfinite_error() if hasattr(problem, "nonfinite_error") else None
+        if nonfinite is not None:  # no smaller step helps a law that gives NaN: stop here
+            raise type(nonfinite)(f"the step to t = {t + dt_step:.6g} s left {nonfinite}")
         t = target if hits else t + dt_step
         step += 1
         if hits:

@@ -29,12 +29,14 @@ All four on the 5k mesh with 2 ranks:
 import argparse
 import dataclasses
 import json
+import sys
 from pathlib import Path
 
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
 from mpi4py import MPI
 
-from cartilage_fem.errors import InputError
+from cartilage_fem.collective import collective_errors
+from cartilage_fem.errors import ConvergenceError, InputError, OutputError
 from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
 from cartilage_fem.materials.damage import DamageParameters
@@ -119,8 +121,14 @@ def main(argv=None):
     configure_logging(args.log_level)
     comm = MPI.COMM_WORLD
     cache = None if str(args.swollen_cache) == "none" else (args.swollen_cache or args.out / "swollen")
-    summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, resume=args.resume, swollen_cache=cache)
-                 for study in studies]
+    try:
+        with collective_errors(comm):  # an error on one rank ends every rank
+            summaries = [run_study(study, args.out / f"rate_{study.rate:g}", comm, resume=args.resume,
+                                   swollen_cache=cache) for study in studies]
+    except (InputError, ConvergenceError, OutputError) as error:  # one line, what was written is kept
+        if comm.rank == 0:
+            print(f"{parser.prog}: error: {error}", file=sys.stderr)
+        sys.exit(2 if isinstance(error, InputError) else 1)
     write_json(args.out / "summary.json", summaries, comm)
     if comm.rank == 0:
         print(json.dumps(summaries, indent=2, default=float))

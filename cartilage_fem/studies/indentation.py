@@ -24,7 +24,7 @@ from mpi4py import MPI
 from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
 from cartilage_fem.contact import DRAINAGE_CRITERIA, DrainedOutsideContact, RigidSphereContact
-from cartilage_fem.errors import InputError
+from cartilage_fem.errors import ConvergenceError, InputError, OutputError
 from cartilage_fem.geometry.depth import depth_from_surfaces, surface_normal
 from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
@@ -41,6 +41,7 @@ from cartilage_fem.problem import BiphasicProblem, Discretisation
 from cartilage_fem.profiling import peak_memory_mb, phase_seconds
 from cartilage_fem.progress import RunProgress
 from cartilage_fem.quadrature import check_positive_weights
+from cartilage_fem.run_directory import RunLock, check_writable_directory
 from cartilage_fem.swelling import swell_to_equilibrium
 from cartilage_fem.time_stepping import TimeStepping, run
 
@@ -391,7 +392,7 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
         comm: the communicator to run on.
         domain: a mesh of your own (build()), else the study's quarter plug.
         resume: return a finished run's summary without work, or continue a stopped one from
-            its checkpoint (same mesh and number of ranks).
+            its checkpoint (same mesh and number of ranks, same settings but RESUMABLE_CHANGES).
         swollen_cache: a directory of free-swollen states (see swell): a run whose mesh and
             model match a saved one starts from it instead of swelling again.
         vtx: also write the state at its own degrees at the output times, in ADIOS2 VTX files
@@ -405,13 +406,28 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
         every CHECKPOINT_EVERY steps.
 
     Raises:
-        InputError: a mesh without the study's boundaries, or (resume) a checkpoint that cannot
-            be resumed here.
+        InputError: before any work: an output directory that cannot be written, or that another
+            run holds (run_directory.RunLock); a mesh without the study's boundaries; with resume, a
+            run stored with other settings (refuse_other_settings) or a checkpoint that cannot be
+            resumed here.
+        OutputError: a checkpoint could not be written (the previous one stays and resumes).
+        NonFiniteStateError: a step left NaN or Inf in a field (the last checkpoint stays).
         ConvergenceError: free swelling or a time step failed (time_stepping.run).
     """
     out = Path(out)
+    check_writable_directory(out, comm)  # before the set-up and the swelling, which take minutes
+    if swollen_cache is not None:
+        check_writable_directory(swollen_cache, comm, "swollen-state cache")
+    with RunLock(out, comm):
+        return _run_study(study, out, comm, domain, resume, swollen_cache, vtx)
+
+
+def _run_study(study: IndentationStudy, out: Path, comm, domain, resume: bool, swollen_cache: Path | None,
+               vtx: bool) -> dict:
     summary_file = out / "summary.json"
     previous = _read_summary(summary_file, comm) if resume else None
+    if previous is not None:
+        refuse_other_settings(previous, study, summary_file)
     if previous is not None and previous.get("complete"):
         logger.info("indentation at %g mm/min: finished before (%s)", study.rate, summary_file)
         return previous
@@ -459,6 +475,9 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
             recorder.save_checkpoint()
         recorder.close()
         raise
+    except (ConvergenceError, OutputError):  # raised on every rank: the files close collectively
+        recorder.close()
+        raise
     last = recorder.close()
 
     summary.update(complete=True, steps=done["steps"] + len(steps),  # summarise
@@ -475,6 +494,52 @@ def run_study(study: IndentationStudy, out: Path, comm, domain=None, resume: boo
                    **{k: last[k] for k in HISTORY_COLUMNS if not k.endswith("newton_iterations")})
     write_json(summary_file, summary, comm)
     return summary
+
+
+# Settings a resumed run may change: they decide how Newton's linear systems are solved, not the
+# solution (to the solver's tolerance), and a run that stalls may need another.
+RESUMABLE_CHANGES = ("linear_solver", "factorisation_lag", "factorisation_reuse")
+
+
+def refuse_other_settings(previous: dict, study: IndentationStudy, summary_file: Path) -> None:
+    """Refuse to resume a run (finished or stopped) with settings other than its own.
+
+    Args:
+        previous: the run's summary.json (its "study" holds every setting it ran with).
+        study: the settings of the run that would resume it.
+        summary_file: named in the message.
+
+    Raises:
+        InputError: naming each setting that differs, with the stored and the new value. A
+            setting the stored run predates counts as its default; RESUMABLE_CHANGES may differ.
+    """
+    stored = _with_defaults(previous.get("study", {}), _as_json(asdict(IndentationStudy(rate=study.rate))))
+    differences = [f"{key} = {old!r} there, {new!r} now"
+                   for key, old, new in _differences(stored, _as_json(asdict(study)))
+                   if key not in RESUMABLE_CHANGES]
+    if differences:
+        raise InputError(f"cannot resume {summary_file.parent} with other settings: {'; '.join(differences)} "
+                         "(resume with its settings, or run into another directory)")
+
+
+def _as_json(data):
+    return json.loads(json.dumps(data, default=float))
+
+
+def _with_defaults(stored: dict, defaults: dict) -> dict:
+    """stored, with defaults filled in where it has no key (a run from before a setting existed)."""
+    return {key: _with_defaults(stored.get(key, {}), value) if isinstance(value, dict) else stored.get(key, value)
+            for key, value in defaults.items()} | {k: v for k, v in stored.items() if k not in defaults}
+
+
+def _differences(old: dict, new: dict, prefix: str = ""):
+    """(dotted key, old value, new value) of every leaf that differs."""
+    for key in sorted(set(old) | set(new)):
+        a, b = old.get(key), new.get(key)
+        if isinstance(a, dict) and isinstance(b, dict):
+            yield from _differences(a, b, f"{prefix}{key}.")
+        elif a != b:
+            yield f"{prefix}{key}", a, b
 
 
 def _phases_since(before: dict, now: dict, comm) -> dict:
