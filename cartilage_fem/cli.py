@@ -64,7 +64,8 @@ def run_studies(config, domain, comm, resume: bool) -> None:
         if kind is not None:  # one run, into the configuration's output directory
             SINGLE_STUDIES[kind][1](study, config.directory, comm)
             continue
-        out = config.directory / f"rate_{study.rate:g}"
+        out = config.directory / (f"rate_{study.rate:g}" if isinstance(study, UnconfinedCompressionStudy)
+                                  else study.run_name)
         if isinstance(study, UnconfinedCompressionStudy):
             run_unconfined_compression(study, out, comm)
         else:

@@ -112,8 +112,12 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
         return _parse_unconfined_compression(data, study, base)
     if kind in SINGLE_STUDIES:
         return _parse_single_study(kind, data, study, base)
-    rates = study.pop("rates", list(PAPER_RATES))
+    force_controlled = study.get("control") == "force"
+    rates = study.pop("rates", [PAPER_RATES[0]] if force_controlled else list(PAPER_RATES))
     mesh = study.pop("mesh", None)
+    if force_controlled and rates != [PAPER_RATES[0]]:
+        raise InputError("study.rates: a force-controlled study (control = 'force') has no indenter speed; "
+                         "leave rates out")
     if not isinstance(rates, list) or not rates or not all(_is_number(r) for r in rates):
         raise InputError(f"study.rates must be a non-empty list of speeds in mm/min, got {rates!r}")
     if mesh is not None and not isinstance(mesh, str):

@@ -25,6 +25,7 @@ from cartilage_fem import boundary_conditions as bc
 from cartilage_fem.checkpoint import Checkpoint, refuse_unresumable
 from cartilage_fem.contact import DRAINAGE_CRITERIA, DrainedOutsideContact, RigidSphereContact
 from cartilage_fem.errors import ConvergenceError, InputError, OutputError
+from cartilage_fem.force_control import Depth, ForceControl, piecewise_linear, piecewise_points
 from cartilage_fem.geometry.depth import depth_from_surfaces, surface_normal
 from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
@@ -53,6 +54,10 @@ PAPER_RATES = (5.0, 15.0, 60.0, 120.0)  # mm/min
 OUTPUT_FRACTIONS = (5 / 30, 10 / 30, 15 / 30, 20 / 30, 25 / 30, 27.5 / 30, 1.0)
 HOLD_OUTPUT_FRACTIONS = (0.001, 0.01, 0.1, 1.0)  # of a hold (hold_time): relaxation is fastest at its start
 DEPTH_SOURCES = ("coordinate", "mesh")  # IndentationStudy.depth_from
+CONTROLS = ("displacement", "force")  # IndentationStudy.control
+# The first guess of the contact stiffness under force control, from Hertz's F = 4/3 E* R^1/2 d^3/2
+# at E* = HERTZ_MODULUS: it only sets the first trial depth; the secant slopes take over.
+HERTZ_MODULUS = 10.0  # MPa
 CHECKPOINT_EVERY = 20  # steps, besides every output time
 REQUIRED_BOUNDARIES = ("bottom", "top", "lateral", "symmetry_x", "symmetry_y")
 
@@ -133,6 +138,15 @@ class IndentationStudy:
             (a flat plug: 1 - z / thickness, the fibres about e_z) or "mesh" (any layer, e.g. the
             curved geometry.dome: a Laplace solve between the faces "top" and "bottom", the
             fibres along its gradient; geometry.depth). On a flat plug both give the same fields.
+        control: "displacement" (the paper's: the indenter moves at rate) or "force" (creep
+            or cyclic indentation: the indenter's depth each step is the one at which the force on
+            the full plug meets force_history; force_control.ForceControl). Under force control
+            rate, cycles and hold_time are not used (indentation_depth only bounds the region of
+            the "_contact" damage scalars, contact_zone): the history sets the
+            loading, its segments the largest step (segment length / min_steps) and the output
+            times (each point, and HOLD_OUTPUT_FRACTIONS of each segment that holds the force).
+        force_history: with control "force", (t, F) points (s, N; piecewise linear, t from 0
+            increasing, F >= 0): e.g. force_control.creep_history or cyclic_history.
         parameters: Table 1.
         arcade: where the primary fibres turn from the bone's normal to the surface and how
             (materials.fibres.ArcadeZones: the paper's zones, a [choice] of profile).
@@ -171,6 +185,8 @@ class IndentationStudy:
     drainage_criterion: str = "contact_force"
     linear_solver: str = "lu"
     depth_from: str = "coordinate"
+    control: str = "displacement"
+    force_history: tuple[tuple[float, ...], ...] = ()
     parameters: FRPVESParameters = TABLE_1
     arcade: ArcadeZones = ArcadeZones()
     damage: DamageParameters = field(default_factory=DamageParameters)
@@ -216,6 +232,16 @@ class IndentationStudy:
         if self.linear_solver != "lu" and self.lag != 1:
             raise InputError("factorisation_lag reuses an LU factorisation: with linear_solver "
                              f"{self.linear_solver!r} set factorisation_lag = 1")
+        if self.control not in CONTROLS:
+            raise InputError(f"control must be one of {CONTROLS}, got {self.control!r}")
+        if (self.control == "force") != bool(self.force_history):
+            raise InputError("control 'force' needs a force_history of (t, F) points, and only it takes one")
+        if self.control == "force":
+            times, forces = np.asarray(piecewise_points(self.force_history)).T
+            if times[0] != 0.0 or not (forces >= 0).all():
+                raise InputError(f"force_history must start at t = 0 s with forces >= 0 N, got {self.force_history}")
+            if self.cycles != 1 or self.hold_time:
+                raise InputError("under force control force_history sets the loading: leave cycles and hold_time")
         if self.factorisation_reuse is not None and self.linear_solver != "lu":
             raise InputError("factorisation_reuse keeps an LU factorisation: it needs linear_solver 'lu'")
 
@@ -239,12 +265,22 @@ class IndentationStudy:
 
     @property
     def ramp_time(self) -> float:
-        """s, from touching to the full indentation depth."""
+        """s, from touching to the full indentation depth (force control: the history's first segment)."""
+        if self.control == "force":
+            return self.force_history[1][0]
         return self.indentation_depth / (self.rate / 60.0)
 
     @property
+    def run_name(self) -> str:
+        """The run's directory name in a study's output: rate_<r> (mm/min), or "force_control"."""
+        return "force_control" if self.control == "force" else f"rate_{self.rate:g}"
+
+    @property
     def loading_time(self) -> float:
-        """s, from touching to the end of the last ramp down (2 cycles - 1 ramps)."""
+        """s, from touching to the end of the last ramp down (2 cycles - 1 ramps; force control:
+        the history's end)."""
+        if self.control == "force":
+            return self.force_history[-1][0]
         return (2 * self.cycles - 1) * self.ramp_time
 
     @property
@@ -256,6 +292,11 @@ class IndentationStudy:
     def output_times(self) -> list[float]:
         """s, the times of the XDMF fields besides t = 0: OUTPUT_FRACTIONS of each ramp, then
         HOLD_OUTPUT_FRACTIONS of the hold."""
+        if self.control == "force":  # each point, and log-spaced times in each hold
+            points = self.force_history
+            holds = [a + (b - a) * f for (a, fa), (b, fb) in zip(points, points[1:], strict=False) if fa == fb
+                     for f in HOLD_OUTPUT_FRACTIONS]
+            return sorted({t for t, _ in points[1:]} | set(holds))
         ramps = [self.ramp_time * (k + f) for k in range(2 * self.cycles - 1) for f in OUTPUT_FRACTIONS]
         hold = [self.loading_time + self.hold_time * f for f in HOLD_OUTPUT_FRACTIONS] if self.hold_time else []
         return ramps + hold
@@ -263,6 +304,10 @@ class IndentationStudy:
     def max_step(self, t: float) -> float:
         """s, the largest time step at time t: ramp time / min_steps on the ramps, hold time /
         min_steps in the hold (the step grows there only as fast as Newton allows)."""
+        if self.control == "force":
+            times = [ti for ti, _ in self.force_history]
+            segment = min(int(np.searchsorted(times, t * (1 + 1e-12), side="right")), len(times) - 1)
+            return (times[segment] - times[segment - 1]) / self.min_steps
         ramp_step = self.ramp_time / self.min_steps
         return ramp_step if t < self.loading_time * (1 - 1e-12) else max(ramp_step, self.hold_time / self.min_steps)
 
@@ -280,6 +325,7 @@ class Indenter:
 
     def __init__(self, study: IndentationStudy):
         self.study = study
+        self.depth = Depth()  # under force control, the depth the step's iteration sets
 
     def centre(self, t: float) -> tuple:
         """The centre (mm) relative to the touch point on the axis.
@@ -302,6 +348,8 @@ class Indenter:
             The indentation (mm), at most the study's indentation_depth.
         """
         study = self.study
+        if study.control == "force":
+            return self.depth.value
         if t >= study.loading_time:
             return study.indentation_depth
         ramp, within = divmod(t, study.ramp_time)
@@ -450,9 +498,12 @@ def _run_study(study: IndentationStudy, out: Path, comm, domain, resume: bool, s
     checkpoint = Checkpoint(checkpoint_dir, problem)  # restore or start
     done = {"t": 0.0, "dt": study.ramp_time / study.min_steps, "steps": 0, "newton_iterations": 0,
             "rejected_newton_iterations": 0, "wall_time_s": 0.0}
+    stepped = problem if study.control == "displacement" else force_control(study, setup)
     restored = resume and checkpoint.exists()
     if restored:
         done = checkpoint.load()
+        if stepped is not problem:
+            stepped.load(done)
         logger.info("  resuming from the checkpoint at t = %.4g s (step %d)", done["t"], done["steps"])
     if comm.rank == 0:
         out.mkdir(parents=True, exist_ok=True)
@@ -463,15 +514,17 @@ def _run_study(study: IndentationStudy, out: Path, comm, domain, resume: bool, s
     write_json(summary_file, summary, comm)
 
     recorder = StepRecorder(study, problem, setup.indenter, out, checkpoint, done, start, append=restored,
-                            vtx=vtx)
-    stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.max_step,
-                            dt_min=1e-6 * study.ramp_time, extrapolate=study.extrapolate)
+                            vtx=vtx, control=None if stepped is problem else stepped)
+    # a step under force control is a few Newton solves: it is easy if each of them is
+    easy = TimeStepping.easy_iterations * (1 if stepped is problem else ForceControl.TYPICAL_TRIALS)
+    stepping = TimeStepping(dt_initial=done["dt"], dt_max=study.max_step, dt_min=1e-6 * study.ramp_time,
+                            extrapolate=study.extrapolate, easy_iterations=easy)
     try:
-        steps = run(problem, study.end_time, stepping, output_times=study.output_times, on_step=recorder,
+        steps = run(stepped, study.end_time, stepping, output_times=study.output_times, on_step=recorder,
                     t_start=done["t"])  # step, record
     except KeyboardInterrupt:  # Ctrl-C: keep the last accepted step resumable
         if recorder.last is not None:
-            problem.restore()
+            stepped.restore()
             recorder.save_checkpoint()
         recorder.close()
         raise
@@ -542,14 +595,25 @@ def _differences(old: dict, new: dict, prefix: str = ""):
             yield f"{prefix}{key}", a, b
 
 
+def force_control(study: IndentationStudy, setup: IndentationSetup) -> ForceControl:
+    """The study's problem under force control: the depth each step meets the force history
+    (force_control.ForceControl), on the full plug (4 x the quarter's force)."""
+    history = piecewise_linear(study.force_history)
+    contact = setup.problem.contacts[0]
+    first = next((f for _, f in study.force_history if f > 0), 1.0)
+    hertz_depth = (3 * first / (4 * HERTZ_MODULUS * np.sqrt(study.indenter_radius))) ** (2 / 3)  # mm
+    return ForceControl(setup.problem, setup.indenter.depth, history, force=lambda: -4 * contact.force(),
+                        slope=first / hertz_depth)
+
+
 def _phases_since(before: dict, now: dict, comm) -> dict:
     """The time of each phase (profiling.phase_seconds) from `before` to `now`, the slowest rank's (s)."""
     return {name: comm.allreduce(seconds - before.get(name, 0.0), op=MPI.MAX) for name, seconds in sorted(now.items())}
 
 
 # Settings that do not change the free-swollen state (the indenter is not there yet)
-LOADING_SETTINGS = ("rate", "indentation_depth", "cycles", "hold_time", "penalty", "augmentations",
-                    "penetration_tolerance", "min_steps",
+LOADING_SETTINGS = ("rate", "indentation_depth", "cycles", "hold_time", "control", "force_history", "penalty",
+                    "augmentations", "penetration_tolerance", "min_steps",
                     "factorisation_lag", "factorisation_reuse", "extrapolate", "drainage_prediction",
                     "drainage_criterion", "linear_solver")
 DAMAGE_STEP_SETTINGS = ("max_increment", "target_increment", "snapback_time_step", "damaged_threshold")
@@ -674,11 +738,13 @@ class StepRecorder:
         start: the run's start, time.perf_counter() (s).
         append: continue the outputs of a restored run.
         vtx: write io.VTXSeries files too, at the output times (and the start).
+        control: the ForceControl of a force-controlled run (its state goes into the checkpoints).
     """
 
     def __init__(self, study, problem, indenter, out: Path, checkpoint: Checkpoint, done: dict,
-                 start: float, append: bool, vtx: bool = False):
+                 start: float, append: bool, vtx: bool = False, control: ForceControl | None = None):
         self.study, self.problem, self.indenter, self.start = study, problem, indenter, start
+        self.control = control
         self.comm = problem.domain.mesh.comm
         self.contact, self.damage = problem.contacts[0], problem.solid.damage
         self.checkpoint, self.done = checkpoint, done
@@ -776,7 +842,8 @@ class StepRecorder:
                              rejected_newton_iterations=self.rejected_newton_iterations,
                              jacobians=self.jacobians, factorisations=self.factorisations or 0,
                              **({} if self.newton_solves is None else {"newton_solves": self.newton_solves}),
-                             wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start)
+                             wall_time_s=self.done["wall_time_s"] + time.perf_counter() - self.start,
+                             **({} if self.control is None else self.control.saved()))
 
     def close(self) -> dict:
         """Close the files; the last history row.

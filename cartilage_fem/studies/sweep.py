@@ -160,7 +160,7 @@ def run_sweep(sweep: Sweep, comm, resume: bool = False) -> list[dict]:
         for study in config.studies:
             logger.info("sweep case %d of %d, %s: %g mm/min", number, len(sweep.cases), case.name, study.rate)
             try:
-                run_study(study, directory / f"rate_{study.rate:g}", comm, domain=meshes.get(config.mesh),
+                run_study(study, directory / study.run_name, comm, domain=meshes.get(config.mesh),
                           resume=resume or config.resume, swollen_cache=sweep.directory / "swollen",
                           vtx=config.vtx)
             except ConvergenceError as error:
