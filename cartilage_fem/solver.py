@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import ufl
-from dolfinx import fem
+from dolfinx import cpp, fem
+from mpi4py import MPI
 from dolfinx.fem.petsc import NonlinearProblem, assemble_jacobian, assemble_matrix, assemble_vector, assign, set_bc
 from petsc4py import PETSc
 
@@ -26,11 +27,14 @@ logger = logging.getLogger(__name__)
 DEFAULT_PETSC_OPTIONS = {
     "snes_type": "newtonls",
     "snes_linesearch_type": "bt",
+    # ||F|| <= snes_rtol ||F_0||, or below the absolute floor, which is not a PETSc option here
+    # but scales with the problem's stiffness (see ABSOLUTE_FLOOR); an explicit snes_atol (in
+    # petsc_options or on the command line) replaces that floor by a fixed number, as in PETSc.
     "snes_rtol": 1.0e-10,
-    "snes_atol": 1.0e-11,
     "snes_stol": 0.0,  # converge on the residual only: a small Newton step is not convergence
-    # at least one Newton iteration per solve: under a load small against snes_atol (1e-4 strain)
-    # the first residual can already pass the absolute test, and the step would keep the old state
+    # at least one Newton iteration per solve: under a load small against the absolute floor (a
+    # 1e-4 strain) the first residual can already pass the absolute test, and the step would keep
+    # the old state
     "snes_force_iteration": True,
     "snes_max_it": 25,
     "ksp_type": "preonly",
@@ -57,6 +61,15 @@ DEFAULT_JIT_OPTIONS = {"cffi_extra_compile_args": ["-O3", "-march=native"], "tim
 JACOBIAN_EXTRA_COMPILE_ARGS = ["-fassociative-math", "-fno-signed-zeros", "-fno-trapping-math",
                                "-fno-math-errno"]
 
+
+# Newton's absolute floor, relative to the solve's reference force (NewtonSolver.reference_force:
+# the nodal forces a unit strain of each node's own cell makes at the tangent's stiffness, in the
+# norm of the residual). Roundoff makes the residual of the assembled sums a small multiple of
+# 1e-16 of the force terms summed, so a fixed floor in newtons is met at a small modulus and
+# never at a large one (E = 2e4 MPa stalled at ||F|| = 1.5e-11 N above snes_atol = 1e-11 N);
+# this one moves with the modulus and the mesh. Its value keeps the floor of the default
+# materials (Table 1, ~1 MPa) near the former 1e-11 N (benchmarks/measured/newton_floor).
+ABSOLUTE_FLOOR = 2.0e-14
 
 _SNES_REASONS = {value: name for name, value in vars(PETSc.SNES.ConvergedReason).items()
                  if isinstance(value, int) and not name.startswith("_")}
@@ -93,6 +106,11 @@ class NewtonResult:
     residuals: np.ndarray  # ||F|| at each Newton iterate, starting with the initial guess
     limited: bool = False  # the step limiter shortened the last Newton step (see FractionToBoundary)
     jacobians: int = 0
+
+    def __repr__(self) -> str:  # the reason by PETSc's name, e.g. "DIVERGED_LINE_SEARCH (-6)"
+        return (f"NewtonResult(converged={self.converged}, iterations={self.iterations}, "
+                f"reason={snes_reason_name(self.reason)}, residuals={self.residuals!r}, "
+                f"limited={self.limited}, jacobians={self.jacobians})")
 
 
 class FractionToBoundary:
@@ -313,6 +331,56 @@ class NewtonSolver:
         if step_limiter is not None:
             self.snes.setLineSearchPreCheck(step_limiter)
         self._w, self._bcs = w, bcs  # the caller may swap conditions in this list between solves
+        # the absolute floor: a fixed snes_atol if the user gave one, else set at each solve's
+        # first Jacobian from its reference force (ABSOLUTE_FLOOR)
+        self.fixed_atol = "snes_atol" in (petsc_options or {}) or PETSc.Options().hasName(f"{prefix}snes_atol")
+        self.reference_force = None  # of the last solve (None: none measured yet, or fixed_atol)
+        if not self.fixed_atol:
+            self.snes.setTolerances(atol=0.0)
+            self._force_rows = self._owned_force_rows()
+            self._cell_size = self._mean_cell_size()
+
+    def _owned_force_rows(self) -> np.ndarray:
+        """This rank's owned rows of the momentum balance (the displacement's dofs; all dofs of a
+        space without subspaces), local indices."""
+        space = self._w.function_space
+        size = space.dofmap.index_map.size_local * space.dofmap.index_map_bs
+        if space.num_sub_spaces == 0:
+            return np.arange(size, dtype=np.int32)
+        _, dofs = space.sub(0).collapse()
+        dofs = np.asarray(dofs, dtype=np.int32)
+        return np.sort(dofs[dofs < size])
+
+    def _mean_cell_size(self) -> float:
+        """The mean cell diameter over all ranks (mm)."""
+        msh = self._w.function_space.mesh
+        tdim = msh.topology.dim
+        cells = np.arange(msh.topology.index_map(tdim).size_local, dtype=np.int32)
+        comm = msh.comm
+        total = comm.allreduce(float(cpp.mesh.h(msh._cpp_object, tdim, cells).sum()), op=MPI.SUM)
+        return total / comm.allreduce(cells.size, op=MPI.SUM)
+
+    def _set_absolute_floor(self, J) -> None:
+        """The solve's absolute tolerance ABSOLUTE_FLOOR * reference force, from its first
+        Jacobian J (with the Dirichlet rows). The reference force is h ||diag K||, the norm over
+        the free momentum rows of the forces that a displacement of one mean cell diameter h of
+        each node alone makes: a unit strain at the tangent's stiffness, in newtons, whatever the
+        modulus; it tracks the assembled forces whose roundoff bounds how small ||F|| can get."""
+        diagonal = J.getDiagonal()
+        rstart = diagonal.getOwnershipRange()[0]
+        free = np.zeros(diagonal.getLocalSize(), dtype=bool)
+        free[self._force_rows] = True
+        free[self._constrained_rows() - rstart] = False
+        local = float(np.sum(diagonal.array_r[free] ** 2))
+        diagonal.destroy()
+        comm = self._w.function_space.mesh.comm
+        self.reference_force = self._cell_size * np.sqrt(comm.allreduce(local, op=MPI.SUM))
+        self.snes.setTolerances(atol=ABSOLUTE_FLOOR * self.reference_force)
+
+    @property
+    def absolute_tolerance(self) -> float:
+        """The absolute tolerance on ||F|| of the last solve (N: fixed, or from its reference force)."""
+        return self.snes.getTolerances()[1]
 
     @property
     def reuses_factorisations(self) -> bool:
@@ -387,13 +455,13 @@ class NewtonSolver:
         """The Jacobian at x with the Dirichlet rows and columns, unless the lifting of the
         residual at this same x has left it in J already (see _assemble_residual)."""
         ready, self._jacobian_ready = self._jacobian_ready, False
-        if ready and J.handle == self._nonlinear.A.handle:
-            if all_ranks(self._w.function_space.mesh.comm, np.array_equal(self._jacobian_x.array_r, x.array_r)):
-                self._count_jacobian()
-                self._choose_factorisation(snes, x)
-                return
-        with stage("Jacobian assembly"):
-            assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
+        reused = ready and J.handle == self._nonlinear.A.handle and all_ranks(
+            self._w.function_space.mesh.comm, np.array_equal(self._jacobian_x.array_r, x.array_r))
+        if not reused:
+            with stage("Jacobian assembly"):
+                assemble_jacobian(snes, x, J, P, self._w, self._nonlinear.J, None, self._bcs)
+        if not self.fixed_atol and snes.getIterationNumber() == 0:
+            self._set_absolute_floor(J)
         self._count_jacobian()
         self._choose_factorisation(snes, x)
 

@@ -22,7 +22,7 @@ def test_options_of_one_problem_do_not_leak_into_the_next(comm):
     tight = make(comm, petsc_options={"snes_atol": 1e-15, "snes_max_it": 7})
     default = make(comm)
     assert tolerances(tight)["snes_atol"] == 1e-15 and tolerances(tight)["snes_max_it"] == 7
-    assert tolerances(default)["snes_atol"] == DEFAULT_PETSC_OPTIONS["snes_atol"]
+    assert tight.newton.fixed_atol and not default.newton.fixed_atol  # the default: the scaled floor
     assert tolerances(default)["snes_max_it"] == DEFAULT_PETSC_OPTIONS["snes_max_it"]
     assert default.newton.snes.getKSP().getPC().getFactorSolverType() == "mumps"
 
