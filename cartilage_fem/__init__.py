@@ -56,8 +56,10 @@ from cartilage_fem.materials import (  # noqa: E402
     StrainDependentPermeability,
     depth_from_coordinate,
 )
+from cartilage_fem.nonlocal_averaging import NonlocalAverage  # noqa: E402
 from cartilage_fem.parallel import evaluate_at_points  # noqa: E402
 from cartilage_fem.problem import BiphasicProblem, Discretisation  # noqa: E402
+from cartilage_fem.quadrature import quadrature_space  # noqa: E402
 from cartilage_fem.studies.indentation import IndentationStudy, run_study  # noqa: E402
 from cartilage_fem.studies.indentation_report import write_report  # noqa: E402
 from cartilage_fem.swelling import swell_to_equilibrium  # noqa: E402
@@ -89,6 +91,7 @@ __all__ = [
     "IndentationStudy",
     "InputError",
     "NeoHookeanMatrix",
+    "NonlocalAverage",
     "NormalPressure",
     "OsmoticSolid",
     "PermeabilityModel",
@@ -108,6 +111,7 @@ __all__ = [
     "depth_from_coordinate",
     "evaluate_at_points",
     "quarter_cylinder",
+    "quadrature_space",
     "quarter_plug",
     "ramp",
     "read_gmsh",

@@ -9,7 +9,7 @@ from cartilage_fem.errors import InputError
 def check_positive_weights(cell: basix.CellType, degree: int) -> None:
     """Refuse a quadrature rule with a weight <= 0 before anything is built on it.
 
-    Internal variables live at the points, and Eq. 10 averages with the weights (times |J|) as
+    Internal variables live at the points, and Eq. 10 averages with the weights (times ``|J|``) as
     the measure of each point: both need positive weights. Some of basix's rules on tetrahedra
     have a negative one: degree 3 (Keast's five points, a weight of -2/15), 7 and 8.
 
@@ -27,11 +27,27 @@ def check_positive_weights(cell: basix.CellType, degree: int) -> None:
 
 
 def quadrature_space(msh, degree: int, shape: tuple[int, ...] = ()):
-    """A quadrature space of the given degree; use the forms' quadrature degree on purpose, since
-    a quadrature Function in a form forces its own points on the integral.
+    """A space of values at the points of basix's quadrature rule of the given degree.
+
+    What internal variables and the non-local average (NonlocalAverage) live on: one value (of
+    the given shape) per quadrature point of each cell, at basix.make_quadrature(cell, degree)'s
+    points. A quadrature Function in a form imposes its points on the integral, so use the
+    forms' quadrature degree (Discretisation.quadrature_degree).
+
+    Args:
+        msh: the mesh.
+        degree: the degree of the quadrature rule.
+        shape: the value shape at each point: () scalar, (n,) a vector, (3, 3) a tensor.
+
+    Returns:
+        The dolfinx FunctionSpace of the quadrature element.
 
     Raises:
         InputError: a rule with a weight <= 0 (check_positive_weights).
+
+    Example:
+        ``Q = cartilage_fem.quadrature_space(domain.mesh, 4)`` and
+        ``cartilage_fem.NonlocalAverage(Q, length=0.025, cutoff=3.0)``.
     """
     check_positive_weights(msh.basix_cell(), degree)
     element = basix.ufl.quadrature_element(msh.basix_cell(), value_shape=shape, degree=degree)
