@@ -36,7 +36,7 @@ from cartilage_fem.geometry import (  # noqa: E402
     read_gmsh,
     write_quarter_plug,
 )
-from cartilage_fem.io import ScalarHistory, VTXSeries, XDMFSeries  # noqa: E402
+from cartilage_fem.io import ScalarHistory, VTKHDFSeries, VTXSeries, XDMFSeries  # noqa: E402
 from cartilage_fem.log import configure_logging  # noqa: E402
 from cartilage_fem.materials import (  # noqa: E402
     TABLE_1,
@@ -103,6 +103,7 @@ __all__ = [
     "StrainDependentPermeability",
     "TimeStepping",
     "Traction",
+    "VTKHDFSeries",
     "VTXSeries",
     "XDMFSeries",
     "boundary_conditions",

@@ -1,4 +1,5 @@
-"""Results on disk as a run goes: an XDMF time series for ParaView and a CSV of per-step scalars.
+"""Results on disk as a run goes: an XDMF time series for ParaView, the same fields as a VTKHDF
+time series for pyvista and VTK, and a CSV of per-step scalars.
 
 XDMF stores fields at the mesh's geometry degree or per cell, so the P2 displacement is
 interpolated to P1 (nodal values at the vertices are exact; mid-edge values are dropped) and
@@ -16,7 +17,7 @@ import basix.ufl
 import numpy as np
 import scipy.sparse.linalg
 import ufl
-from dolfinx import fem, io, la
+from dolfinx import fem, io, la, plot
 from mpi4py import MPI
 
 from cartilage_fem.errors import InputError
@@ -163,6 +164,12 @@ class XDMFSeries:
         if not append:
             self._file.write_mesh(msh)
 
+    @property
+    def fields(self) -> list:
+        """The time-dependent Functions write() fills: u, p, the cell averages (DG0) and the
+        contact pressures, in that order (after a write, with that write's values)."""
+        return [self.u, self.p, *(a.function for a in self._averages), *(f for _, f in self._contacts)]
+
     def write(self, t: float) -> None:
         """Write the fields of the current state, and flush (readable while the run goes on).
 
@@ -192,6 +199,168 @@ class XDMFSeries:
 
     def __exit__(self, *exc):
         self.close()
+
+
+class VTKHDFSeries:
+    """The fields of an XDMFSeries as one VTKHDF time series (an UnstructuredGrid with Steps),
+    which VTK >= 9.2 (vtkHDFReader), pyvista and ParaView >= 5.12 read without XDMF's readers.
+
+    Point data: the Lagrange Functions at their nodes (u, p and the contact pressures in the
+    XDMF's space, of the geometry's degree), numbered as the space's global dofs; cell data: the
+    DG0 cell averages. One grid (one part) on any number of ranks: each rank writes its owned
+    nodes and cells in the global order. dolfinx.io.vtkhdf cannot hold these fields (it writes
+    one field, named "u", per file), so the file is written with serial h5py, rank after rank:
+    memory stays distributed, the writing is serialised.
+
+    Args:
+        path: the file (the suffix becomes .vtkhdf).
+        series: the XDMFSeries whose fields (XDMFSeries.fields) are written, after its write.
+        resumed_from: continue a run resumed at this time: the steps after it are dropped, and
+            this run's mesh is added as a new part (its partition may differ); None: a new file.
+
+    Raises:
+        InputError: a field that is neither DG0 nor in the point space of the others.
+    """
+
+    def __init__(self, path: str | Path, series: "XDMFSeries", resumed_from: float | None = None):
+        self.path = Path(path).with_suffix(".vtkhdf")
+        self._functions = series.fields
+        V = series.p.function_space
+        self._comm = comm = V.mesh.comm
+        self._cells = V.mesh.topology.index_map(V.mesh.topology.dim).size_local
+        self._owned = V.dofmap.index_map.size_local
+        topology, types, x = plot.vtk_mesh(V)  # owned cells, nodes as the space's local dofs
+        per_cell = topology.reshape(self._cells, -1) if self._cells else np.zeros((0, 1), np.int32)
+        nodes = per_cell.shape[1] - 1
+        self._points = x[: self._owned]
+        self._connectivity = V.dofmap.index_map.local_to_global(
+            per_cell[:, 1:].reshape(-1).astype(np.int32)).astype(np.int64)
+        self._types = types.astype(np.uint8)
+        ids_before = comm.exscan(self._connectivity.size) or 0
+        first = 0 if comm.rank == 0 else 1  # the part's leading 0 once
+        self._offsets = ids_before + nodes * np.arange(first, self._cells + 1, dtype=np.int64)
+        self._totals = np.array([V.dofmap.index_map.size_global,
+                                 V.mesh.topology.index_map(V.mesh.topology.dim).size_global,
+                                 comm.allreduce(self._connectivity.size)], dtype=np.int64)
+        reference = V.dofmap.list
+        for f in self._functions:
+            W = f.function_space
+            if W.ufl_element().basix_element.degree == 0:
+                continue
+            if W.dofmap.list.shape != reference.shape or not np.array_equal(W.dofmap.list, reference):
+                raise InputError(f"{f.name}: VTKHDFSeries writes point data in the space of the pressure only")
+        self._each_rank(lambda: self._add_mesh(resumed_from))
+
+    def _each_rank(self, action) -> None:
+        """action() on each rank in turn, rank 0 first (collective)."""
+        for rank in range(self._comm.size):
+            if rank == self._comm.rank:
+                action()
+            self._comm.barrier()
+
+    @staticmethod
+    def _append(group, name: str, values: np.ndarray) -> None:
+        """values appended to the dataset name of group (made, resizable, on first use)."""
+        values = np.asarray(values)
+        if name not in group:
+            group.create_dataset(name, data=values, maxshape=(None, *values.shape[1:]), chunks=True)
+            return
+        dataset = group[name]
+        start = dataset.shape[0]
+        dataset.resize(start + values.shape[0], axis=0)
+        dataset[start:] = values
+
+    def _cell_values(self, f) -> np.ndarray:
+        bs = f.function_space.dofmap.index_map_bs
+        values = f.x.array.reshape(-1, bs)[f.function_space.dofmap.list[: self._cells, 0]]
+        return values[:, 0] if bs == 1 else values
+
+    def _point_values(self, f) -> np.ndarray:
+        bs = f.function_space.dofmap.index_map_bs
+        values = f.x.array.reshape(-1, bs)[: self._owned]
+        return values[:, 0] if bs == 1 else values
+
+    def _add_mesh(self, resumed_from: float | None) -> None:
+        """This rank's share of the run's part (rank 0 first: a new file, or the resumed one cut)."""
+        import h5py
+
+        rank = self._comm.rank
+        new = rank == 0 and (resumed_from is None or not self.path.exists())
+        with h5py.File(self.path, "w" if new else "a") as fh:
+            if new:
+                root = fh.create_group("VTKHDF")
+                root.attrs["Version"] = np.array([2, 2], dtype=np.int32)
+                root.attrs.create("Type", np.bytes_("UnstructuredGrid"))
+                for group in ("PointData", "CellData", "Steps", "Steps/PointDataOffsets", "Steps/CellDataOffsets"):
+                    fh.create_group(f"VTKHDF/{group}")
+                fh["VTKHDF/Steps"].attrs["NSteps"] = np.int32(0)
+            root = fh["VTKHDF"]
+            if rank == 0:
+                if not new:
+                    self._drop_steps_after(root, resumed_from)
+                # where this run's part begins, for its steps
+                self._mesh_start = [root[n].shape[0] if n in root else 0 for n in
+                                    ("NumberOfPoints", "Points", "Types", "Connectivity")]
+                for name, total in zip(("NumberOfPoints", "NumberOfCells", "NumberOfConnectivityIds"), self._totals):
+                    self._append(root, name, np.array([total]))
+            self._append(root, "Points", self._points)
+            self._append(root, "Types", self._types)
+            self._append(root, "Connectivity", self._connectivity)
+            self._append(root, "Offsets", self._offsets)
+
+    @staticmethod
+    def _drop_steps_after(root, t: float) -> None:
+        """Cut a resumed file to its steps at times <= t (rank 0)."""
+        steps = root["Steps"]
+        if "Values" not in steps:
+            return
+        keep = int(np.count_nonzero(steps["Values"][:] <= t * (1 + 1e-12)))
+        for name in ("Values", "PartOffsets", "NumberOfParts", "PointOffsets", "CellOffsets",
+                     "ConnectivityIdOffsets"):
+            steps[name].resize(keep, axis=0)
+        for kind, offsets in (("PointData", "PointDataOffsets"), ("CellData", "CellDataOffsets")):
+            for name in steps[offsets]:
+                if keep < steps[offsets][name].shape[0]:  # the data of the dropped steps goes too
+                    root[kind][name].resize(int(steps[offsets][name][keep]), axis=0)
+                steps[offsets][name].resize(keep, axis=0)
+        steps.attrs["NSteps"] = np.int32(keep)
+
+    def write(self, t: float) -> None:
+        """Add a time step with the fields' current values (collective; after the XDMFSeries'
+        write, which fills them).
+
+        Args:
+            t: the time stamp (s).
+        """
+        for f in self._functions:
+            f.x.scatter_forward()
+        self._each_rank(lambda: self._write_part(t))
+
+    def _write_part(self, t: float) -> None:
+        import h5py
+
+        with h5py.File(self.path, "a") as fh:
+            root = fh["VTKHDF"]
+            steps = root["Steps"]
+            if self._comm.rank == 0:  # the step's entry, and where its data begin
+                parts, points, cells, ids = self._mesh_start
+                for name, value in (("Values", t), ("PartOffsets", parts), ("NumberOfParts", 1),
+                                    ("PointOffsets", points), ("CellOffsets", cells),
+                                    ("ConnectivityIdOffsets", ids)):
+                    self._append(steps, name, np.array([value]))
+                for f in self._functions:
+                    kind = "CellData" if f.function_space.ufl_element().basix_element.degree == 0 else "PointData"
+                    start = root[kind][f.name].shape[0] if f.name in root[kind] else 0
+                    self._append(steps[kind.replace("Data", "DataOffsets")], f.name, np.array([start]))
+                steps.attrs["NSteps"] = np.int32(steps["Values"].shape[0])
+            for f in self._functions:
+                if f.function_space.ufl_element().basix_element.degree == 0:
+                    self._append(root["CellData"], f.name, self._cell_values(f))
+                else:
+                    self._append(root["PointData"], f.name, self._point_values(f))
+
+    def close(self) -> None:
+        """Nothing to close: each write opens and closes the file (readable between writes)."""
 
 
 class VTXSeries:

@@ -17,8 +17,9 @@ def examples() -> list[str]:
     return re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
 
 
-def test_the_readme_has_its_two_examples():
-    assert len(examples()) == 2
+def test_the_readme_has_its_three_examples():
+    # the third, the pyvista lines on a result, runs in test_vtkhdf_output
+    assert len(examples()) == 3
 
 
 def test_the_unconfined_compression_example_runs():

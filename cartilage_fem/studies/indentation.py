@@ -29,7 +29,7 @@ from cartilage_fem.geometry.depth import depth_from_surfaces, surface_normal
 from cartilage_fem.geometry.layered_plug import LEVELS as LAYERED_LEVELS
 from cartilage_fem.geometry.layered_plug import layered_plug
 from cartilage_fem.geometry.plug import PLUG_RADIUS, PLUG_THICKNESS, quarter_plug
-from cartilage_fem.io import ScalarHistory, VTXSeries, XDMFSeries, write_json
+from cartilage_fem.io import ScalarHistory, VTKHDFSeries, VTXSeries, XDMFSeries, write_json
 from cartilage_fem.linear_solvers import check_factorisation_rule, linear_solver_options
 from cartilage_fem.materials.composition import Composition, depth_from_coordinate
 from cartilage_fem.materials.damage import Damage, DamageParameters
@@ -596,7 +596,7 @@ def _read_summary(path: Path, comm) -> dict | None:
 
 class StepRecorder:
     """What run_study keeps of every accepted step: a history.csv row (HISTORY_COLUMNS), the XDMF
-    fields at output times, a checkpoint at output times and every CHECKPOINT_EVERY steps, and a
+    and VTKHDF fields at output times, a checkpoint at output times and every CHECKPOINT_EVERY steps, and a
     progress line (INFO).
 
     Args:
@@ -618,11 +618,14 @@ class StepRecorder:
         self.contact, self.damage = problem.contacts[0], problem.solid.damage
         self.checkpoint, self.done = checkpoint, done
         self.xdmf = XDMFSeries(out / "solution.xdmf", problem, append=append)
+        # the same fields for pyvista and VTK (their XDMF readers fail on dolfinx's XDMF)
+        self.vtkhdf = VTKHDFSeries(out / "solution.vtkhdf", self.xdmf, resumed_from=done["t"] if append else None)
         self.vtx = VTXSeries(out / "solution", problem, resumed_from=done["t"] if append else None) if vtx else None
         keep = ("t_s", done["t"]) if append else None
         self.history = ScalarHistory(out / "history.csv", HISTORY_COLUMNS, self.comm, keep_until=keep)
         if not append:
             self.xdmf.write(0.0)
+            self.vtkhdf.write(0.0)
         if self.vtx is not None:
             self.vtx.write(done["t"])
         self.newton_iterations = done["newton_iterations"]  # running totals, accepted and rejected
@@ -672,6 +675,7 @@ class StepRecorder:
                             **{f"{key}_contact": value for key, value in in_contact.items()})
         if info.is_output_time:
             self.xdmf.write(info.t)
+            self.vtkhdf.write(info.t)
             if self.vtx is not None:
                 self.vtx.write(info.t)
         self.last = info

@@ -1,0 +1,149 @@
+"""The study's VTKHDF time series, read back through pyvista (VTK's vtkHDFReader), and the
+README's pyvista lines on it.
+
+Reference: the dolfinx Functions the series was given at each write (the values XDMFSeries
+writes too), recorded during a short study: every output time is in the file with its time
+value, and every point field (at the nodes, matched by coordinates) and cell field (per cell,
+matched by its centre) equals them exactly (a copy of float64 values). pyvista runs in a
+subprocess: VTK 9.7's XDMF reader has crashed the interpreter on this package's XDMF, and a
+crash must fail the test, not end the run.
+"""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+from setups import SMALL_PLUG, SMALL_STUDY_TOML
+
+from cartilage_fem import io as cf_io
+from cartilage_fem.cli import main as cli
+from cartilage_fem.geometry import write_quarter_plug
+
+pytest.importorskip("pyvista")
+README = Path(__file__).resolve().parents[1] / "README.md"
+
+READ_EVERY_STEP = """
+import sys, numpy as np, pyvista as pv
+reader = pv.get_reader(sys.argv[1])
+hdf = reader.reader  # vtkHDFReader: one step at a time
+out = {"times": []}
+for step in range(hdf.GetNumberOfSteps()):
+    hdf.SetStep(step)
+    grid = reader.read()
+    assert isinstance(grid, pv.UnstructuredGrid), type(grid)
+    out["times"].append(hdf.GetTimeValue())
+    out["points"] = np.asarray(grid.points)
+    out["centres"] = np.asarray(grid.cell_centers().points)
+    for name in grid.point_data.keys():
+        out[f"point/{step}/{name}"] = np.asarray(grid.point_data[name])
+    for name in grid.cell_data.keys():
+        out[f"cell/{step}/{name}"] = np.asarray(grid.cell_data[name])
+np.savez(sys.argv[2], **out)
+"""
+
+
+def pyvista_lines() -> str:
+    """The README's pyvista example (the python block that reads solution.vtkhdf)."""
+    import re
+
+    (block,) = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S) if "solution.vtkhdf" in b]
+    return block
+
+
+def python(code: str, *args, cwd) -> None:
+    env = {**os.environ, "PYVISTA_OFF_SCREEN": "true"}
+    done = subprocess.run([sys.executable, "-c", code, *map(str, args)], cwd=cwd, env=env,
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, f"pyvista failed ({done.returncode}):\n{done.stderr[-3000:]}"
+
+
+class Recorded:
+    """The fields of every VTKHDFSeries.write, gathered to rank 0: coordinates and values."""
+
+    def __init__(self):
+        self.times, self.points, self.cells = [], [], []
+
+    def record(self, series, t):
+        comm = series._comm
+        points, cells = {}, {}
+        for f in series._functions:
+            V = f.function_space
+            bs = V.dofmap.index_map_bs
+            cell_field = V.ufl_element().basix_element.degree == 0
+            owned = V.dofmap.index_map.size_local
+            where = V.tabulate_dof_coordinates()[:owned]
+            values = f.x.array.reshape(-1, bs)[:owned].copy()
+            gathered = comm.gather((where, values), root=0)
+            if comm.rank == 0:
+                target = cells if cell_field else points
+                target[f.name] = tuple(np.concatenate(parts) for parts in zip(*gathered))
+        self.times.append(t)
+        self.points.append(points)
+        self.cells.append(cells)
+
+
+def matched(reference_xyz, file_xyz, tol):
+    """Index into file_xyz of each reference point (the nearest, which must be within tol)."""
+    distance, index = cKDTree(file_xyz).query(reference_xyz)
+    assert distance.max() < tol, distance.max()
+    return index
+
+
+def test_the_study_series_reads_back_in_pyvista_and_the_readme_plots_it(comm, tmp_path, monkeypatch):
+    recorded = Recorded()
+    write = cf_io.VTKHDFSeries.write
+
+    def write_and_record(self, t):
+        write(self, t)
+        recorded.record(self, t)
+
+    monkeypatch.setattr(cf_io.VTKHDFSeries, "write", write_and_record)
+    tmp_path = Path(comm.bcast(str(tmp_path)))  # one directory for all ranks (rank 0's)
+    write_quarter_plug(tmp_path / "plug.msh", None, comm=comm, **SMALL_PLUG)
+    config = tmp_path / "study.toml"
+    if comm.rank == 0:
+        config.write_text(SMALL_STUDY_TOML + '[output]\ndirectory = "results"\nlog_level = "WARNING"\n')
+    comm.barrier()
+    assert cli(["run", str(config)]) == 0
+    series = tmp_path / "results" / "rate_120" / "solution.vtkhdf"
+    if comm.rank != 0:
+        comm.barrier()
+        return
+    try:
+        python(READ_EVERY_STEP, series, tmp_path / "read.npz", cwd=tmp_path)
+        read = np.load(tmp_path / "read.npz")
+        # every write is a step, at its time (the time values are stored as float64)
+        np.testing.assert_array_equal(read["times"], recorded.times)
+        assert len(recorded.times) >= 3 and {"collagen_damage", "displacement"} <= {
+            *recorded.cells[-1], *recorded.points[-1]}
+        size = np.ptp(read["points"], axis=0).max()
+        for step in range(len(recorded.times)):
+            for kind, fields, where in (("point", recorded.points[step], read["points"]),
+                                        ("cell", recorded.cells[step], read["centres"])):
+                for name, (xyz, values) in fields.items():
+                    # nodes are written at these coordinates (roundoff of the mesh size); a DG0 dof
+                    # sits at its cell's mapped centre, VTK's cell centre on these straight-sided
+                    # tetrahedra (to roundoff)
+                    index = matched(xyz, where, 1e-9 * size)
+                    stored = read[f"{kind}/{step}/{name}"].reshape(len(where), -1)
+                    np.testing.assert_array_equal(stored[index], values, err_msg=f"{name} at t = {recorded.times[step]}")
+
+        # the README's lines, on this run: an image, and the section's damage is the written one
+        lines = pyvista_lines().replace("results/indentation/rate_120/solution.vtkhdf", str(series))
+        lines += "\nimport numpy as np\nnp.save('section.npy', section.cell_data['collagen_damage'])\n"
+        python(lines, cwd=tmp_path)
+        from matplotlib.image import imread
+
+        image = imread(tmp_path / "D_c.png")
+        pixels = image.reshape(-1, image.shape[-1])
+        assert np.unique(pixels, axis=0).shape[0] > 10  # a coloured section, not a blank image
+        section = np.load(tmp_path / "section.npy")
+        written = recorded.cells[-1]["collagen_damage"][1][:, 0]
+        assert section.size > 10 and section.max() > 0  # the section crosses the damaged zone
+        assert np.isin(section, written).all()  # cell data: each section cell has its cell's value
+    finally:
+        comm.barrier()
