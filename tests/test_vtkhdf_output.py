@@ -147,3 +147,44 @@ def test_the_study_series_reads_back_in_pyvista_and_the_readme_plots_it(comm, tm
         assert np.isin(section, written).all()  # cell data: each section cell has its cell's value
     finally:
         comm.barrier()
+
+
+def test_a_resumed_series_drops_the_steps_after_its_restart(comm, tmp_path):
+    # a run writes t = 1, 2, 3, stops, and resumes from t = 2 (its checkpoint): the file must
+    # hold 1, 2 and the resumed run's 3, whose values are what that run wrote
+    from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix
+    from cartilage_fem.problem import BiphasicProblem
+    from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
+
+    tmp_path = Path(comm.bcast(str(tmp_path)))
+    problem = BiphasicProblem(confined_column(comm, width=0.5, cells_z=4, cells_xy=2), NeoHookeanMatrix(0.3, 0.2),
+                              ConstantPermeability(1e-3), stress_relaxation(-0.05))
+    xdmf = cf_io.XDMFSeries(tmp_path / "solution.xdmf", problem)
+    first = cf_io.VTKHDFSeries(tmp_path / "solution.vtkhdf", xdmf)
+    recorded = Recorded()
+    for t in (1.0, 2.0, 3.0):
+        problem.set_time(t, 1.0)
+        assert problem.solve().converged
+        problem.commit()
+        xdmf.write(t)
+        first.write(t)
+        recorded.record(first, t)
+    xdmf.close()
+    problem.w.x.array[:] *= 0.5  # another state for the resumed run's t = 3
+    xdmf = cf_io.XDMFSeries(tmp_path / "solution.xdmf", problem, append=True)
+    resumed = cf_io.VTKHDFSeries(tmp_path / "solution.vtkhdf", xdmf, resumed_from=2.0)
+    xdmf.u.interpolate(problem.displacement)
+    xdmf.p.interpolate(problem.pressure)
+    resumed.write(3.0)
+    recorded.record(resumed, 3.0)
+    xdmf.close()
+    if comm.rank == 0:
+        python(READ_EVERY_STEP, tmp_path / "solution.vtkhdf", tmp_path / "read.npz", cwd=tmp_path)
+        read = np.load(tmp_path / "read.npz")
+        np.testing.assert_array_equal(read["times"], [1.0, 2.0, 3.0])
+        for step, written in zip((0, 1, 2), (recorded.points[0], recorded.points[1], recorded.points[3])):
+            xyz, values = written["fluid_pressure"]
+            index = matched(xyz, read["points"], 1e-9)
+            np.testing.assert_array_equal(read[f"point/{step}/fluid_pressure"][index], values[:, 0])
+        assert not np.array_equal(recorded.points[2]["fluid_pressure"][1], recorded.points[3]["fluid_pressure"][1])
+    comm.barrier()
