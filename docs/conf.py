@@ -28,11 +28,13 @@ extensions = [
     "sphinx.ext.napoleon",
     "sphinx.ext.viewcode",
     "toplevel_api",  # docs/_ext: the table of cartilage_fem.__all__ in api.rst
+    "percent_notebooks",  # docs/_ext: demos/notebooks/*.py (linked as docs/demos) as pages
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 root_doc = "index"
-exclude_patterns = ["_build"]
+# .py files are notebooks (percent_notebooks) only under demos/
+exclude_patterns = ["_build", "conf.py", "_ext"]
 
 # The docstrings quote names in single backticks (`TABLE_1`, `materials.fibril`): read them as
 # Python cross-references, which render as code and link when the name is documented.

@@ -37,5 +37,11 @@ def test_docs_build_without_warnings(tmp_path):
     # documented once, where it is defined, and linked from the table of the top-level API
     assert 'id="cartilage_fem.materials.frpves.FRPVESMaterial"' in api
     assert 'href="#cartilage_fem.materials.frpves.FRPVESMaterial"' in api
-    for page in ("index.html", "model.html", "verification.html"):
+    for page in ("index.html", "model.html", "verification.html", "validation.html"):
         assert (out / page).is_file(), f"{page} was not built"
+    # the notebooks (demos/notebooks, percent format) as pages: their text and their code
+    for name, title in (("confined_compression", "Confined compression"),
+                        ("damage_localisation", "Local versus non-local damage"),
+                        ("indentation_study", "The indentation study")):
+        page = (out / "demos" / f"{name}.html").read_text(encoding="utf-8")
+        assert f"<h1>{title}" in page and "highlight-python" in page, name
