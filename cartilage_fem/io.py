@@ -249,7 +249,23 @@ class VTKHDFSeries:
                 continue
             if W.dofmap.list.shape != reference.shape or not np.array_equal(W.dofmap.list, reference):
                 raise InputError(f"{f.name}: VTKHDFSeries writes point data in the space of the pressure only")
-        self._each_rank(lambda: self._add_mesh(resumed_from))
+        fresh = resumed_from is None
+        if not fresh and comm.rank == 0 and not self._readable():
+            logger.warning("%s cannot be read (the run was stopped while writing it?): a new series from t = %g s",
+                           self.path, resumed_from)
+            fresh = True
+        fresh = comm.bcast(fresh)
+        self._each_rank(lambda: self._add_mesh(fresh, resumed_from))
+
+    def _readable(self) -> bool:
+        """Is there a VTKHDF series at path that h5py can open?"""
+        import h5py
+
+        try:
+            with h5py.File(self.path, "r", locking=False) as fh:
+                return "VTKHDF/Steps" in fh
+        except OSError:
+            return False
 
     def _each_rank(self, action) -> None:
         """action() on each rank in turn, rank 0 first (collective)."""
@@ -280,13 +296,14 @@ class VTKHDFSeries:
         values = f.x.array.reshape(-1, bs)[: self._owned]
         return values[:, 0] if bs == 1 else values
 
-    def _add_mesh(self, resumed_from: float | None) -> None:
+    def _add_mesh(self, fresh: bool, resumed_from: float | None) -> None:
         """This rank's share of the run's part (rank 0 first: a new file, or the resumed one cut)."""
         import h5py
 
         rank = self._comm.rank
-        new = rank == 0 and (resumed_from is None or not self.path.exists())
-        with h5py.File(self.path, "w" if new else "a") as fh:
+        new = rank == 0 and fresh
+        # no file locking: a reader (pyvista, ParaView) may hold the file while the run goes on
+        with h5py.File(self.path, "w" if new else "a", locking=False) as fh:
             if new:
                 root = fh.create_group("VTKHDF")
                 root.attrs["Version"] = np.array([2, 2], dtype=np.int32)
@@ -339,7 +356,7 @@ class VTKHDFSeries:
     def _write_part(self, t: float) -> None:
         import h5py
 
-        with h5py.File(self.path, "a") as fh:
+        with h5py.File(self.path, "a", locking=False) as fh:
             root = fh["VTKHDF"]
             steps = root["Steps"]
             if self._comm.rank == 0:  # the step's entry, and where its data begin

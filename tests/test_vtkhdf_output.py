@@ -178,13 +178,41 @@ def test_a_resumed_series_drops_the_steps_after_its_restart(comm, tmp_path):
     resumed.write(3.0)
     recorded.record(resumed, 3.0)
     xdmf.close()
+    try:
+        if comm.rank == 0:
+            python(READ_EVERY_STEP, tmp_path / "solution.vtkhdf", tmp_path / "read.npz", cwd=tmp_path)
+            read = np.load(tmp_path / "read.npz")
+            np.testing.assert_array_equal(read["times"], [1.0, 2.0, 3.0])
+            for step, written in zip((0, 1, 2), (recorded.points[0], recorded.points[1], recorded.points[3])):
+                xyz, values = written["fluid_pressure"]
+                index = matched(xyz, read["points"], 1e-9)
+                np.testing.assert_array_equal(read[f"point/{step}/fluid_pressure"][index], values[:, 0])
+            assert not np.array_equal(recorded.points[2]["fluid_pressure"][1], recorded.points[3]["fluid_pressure"][1])
+    finally:
+        comm.barrier()
+
+
+def test_a_resumed_series_whose_file_is_broken_starts_again(comm, tmp_path):
+    # a run killed while h5py wrote its file leaves one HDF5 cannot open: the resumed run must
+    # go on with a new series (its own steps), not fail
+    from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix
+    from cartilage_fem.problem import BiphasicProblem
+    from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
+
+    tmp_path = Path(comm.bcast(str(tmp_path)))
+    problem = BiphasicProblem(confined_column(comm, width=0.5, cells_z=2, cells_xy=1), NeoHookeanMatrix(0.3, 0.2),
+                              ConstantPermeability(1e-3), stress_relaxation(-0.05))
     if comm.rank == 0:
-        python(READ_EVERY_STEP, tmp_path / "solution.vtkhdf", tmp_path / "read.npz", cwd=tmp_path)
-        read = np.load(tmp_path / "read.npz")
-        np.testing.assert_array_equal(read["times"], [1.0, 2.0, 3.0])
-        for step, written in zip((0, 1, 2), (recorded.points[0], recorded.points[1], recorded.points[3])):
-            xyz, values = written["fluid_pressure"]
-            index = matched(xyz, read["points"], 1e-9)
-            np.testing.assert_array_equal(read[f"point/{step}/fluid_pressure"][index], values[:, 0])
-        assert not np.array_equal(recorded.points[2]["fluid_pressure"][1], recorded.points[3]["fluid_pressure"][1])
+        (tmp_path / "solution.vtkhdf").write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)  # a torn file
     comm.barrier()
+    xdmf = cf_io.XDMFSeries(tmp_path / "solution.xdmf", problem)
+    series = cf_io.VTKHDFSeries(tmp_path / "solution.vtkhdf", xdmf, resumed_from=2.0)
+    for t in (3.0, 4.0):  # two steps: VTK gives a file of one step no time value
+        series.write(t)
+    xdmf.close()
+    try:
+        if comm.rank == 0:
+            python(READ_EVERY_STEP, tmp_path / "solution.vtkhdf", tmp_path / "read.npz", cwd=tmp_path)
+            np.testing.assert_array_equal(np.load(tmp_path / "read.npz")["times"], [3.0, 4.0])
+    finally:
+        comm.barrier()
