@@ -69,7 +69,8 @@ def main():
               f"scaled {int(np.sum(b['newton_iterations']))}")
         for key in ("force_N", "collagen_max_damage", "matrix_max_damage", "penetration_mm"):
             x, y = np.asarray(a[key]), np.asarray(b[key])
-            print(f"{key}: max |scaled - fixed| / max |fixed| = {np.abs(y - x).max() / max(np.abs(x).max(), 1e-300):.2e}")
+            scale = max(np.abs(x).max(), 1e-300)
+            print(f"{key}: max |scaled - fixed| / max |fixed| = {np.abs(y - x).max() / scale:.2e}")
 
 
 if __name__ == "__main__":

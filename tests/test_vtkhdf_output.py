@@ -50,7 +50,8 @@ def pyvista_lines() -> str:
     """The README's pyvista example (the python block that reads solution.vtkhdf)."""
     import re
 
-    (block,) = [b for b in re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S) if "solution.vtkhdf" in b]
+    blocks = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+    (block,) = [b for b in blocks if "solution.vtkhdf" in b]
     return block
 
 
@@ -130,7 +131,8 @@ def test_the_study_series_reads_back_in_pyvista_and_the_readme_plots_it(comm, tm
                     # tetrahedra (to roundoff)
                     index = matched(xyz, where, 1e-9 * size)
                     stored = read[f"{kind}/{step}/{name}"].reshape(len(where), -1)
-                    np.testing.assert_array_equal(stored[index], values, err_msg=f"{name} at t = {recorded.times[step]}")
+                    np.testing.assert_array_equal(stored[index], values,
+                                                  err_msg=f"{name} at t = {recorded.times[step]}")
 
         # the README's lines, on this run: an image, and the section's damage is the written one
         lines = pyvista_lines().replace("results/indentation/rate_120/solution.vtkhdf", str(series))
@@ -187,7 +189,8 @@ def test_a_resumed_series_drops_the_steps_after_its_restart(comm, tmp_path):
                 xyz, values = written["fluid_pressure"]
                 index = matched(xyz, read["points"], 1e-9)
                 np.testing.assert_array_equal(read[f"point/{step}/fluid_pressure"][index], values[:, 0])
-            assert not np.array_equal(recorded.points[2]["fluid_pressure"][1], recorded.points[3]["fluid_pressure"][1])
+            before, after = (recorded.points[k]["fluid_pressure"][1] for k in (2, 3))
+            assert not np.array_equal(before, after)  # the resumed t = 3 is another state
     finally:
         comm.barrier()
 

@@ -21,7 +21,8 @@ def percent_to_markdown(text: str) -> str:
     for marker, body in zip(parts[1::2], parts[2::2]):
         body = body.strip("\n")
         if "[markdown]" in marker:
-            blocks.append("\n".join(line[2:] if line.startswith("# ") else line.lstrip("#") for line in body.splitlines()))
+            lines = body.splitlines()
+            blocks.append("\n".join(line[2:] if line.startswith("# ") else line.lstrip("#") for line in lines))
         elif body.strip():
             blocks.append(f"```python\n{body}\n```")
     return "\n\n".join(blocks) + "\n"
