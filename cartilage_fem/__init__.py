@@ -36,7 +36,7 @@ from cartilage_fem.geometry import (  # noqa: E402
     read_gmsh,
     write_quarter_plug,
 )
-from cartilage_fem.io import ScalarHistory, VTXSeries, XDMFSeries  # noqa: E402
+from cartilage_fem.io import ScalarHistory, VTKHDFSeries, VTXSeries, XDMFSeries  # noqa: E402
 from cartilage_fem.log import configure_logging  # noqa: E402
 from cartilage_fem.materials import (  # noqa: E402
     TABLE_1,
@@ -56,8 +56,10 @@ from cartilage_fem.materials import (  # noqa: E402
     StrainDependentPermeability,
     depth_from_coordinate,
 )
+from cartilage_fem.nonlocal_averaging import NonlocalAverage  # noqa: E402
 from cartilage_fem.parallel import evaluate_at_points  # noqa: E402
 from cartilage_fem.problem import BiphasicProblem, Discretisation  # noqa: E402
+from cartilage_fem.quadrature import quadrature_space  # noqa: E402
 from cartilage_fem.studies.indentation import IndentationStudy, run_study  # noqa: E402
 from cartilage_fem.studies.indentation_report import write_report  # noqa: E402
 from cartilage_fem.swelling import swell_to_equilibrium  # noqa: E402
@@ -89,6 +91,7 @@ __all__ = [
     "IndentationStudy",
     "InputError",
     "NeoHookeanMatrix",
+    "NonlocalAverage",
     "NormalPressure",
     "OsmoticSolid",
     "PermeabilityModel",
@@ -100,6 +103,7 @@ __all__ = [
     "StrainDependentPermeability",
     "TimeStepping",
     "Traction",
+    "VTKHDFSeries",
     "VTXSeries",
     "XDMFSeries",
     "boundary_conditions",
@@ -108,6 +112,7 @@ __all__ = [
     "depth_from_coordinate",
     "evaluate_at_points",
     "quarter_cylinder",
+    "quadrature_space",
     "quarter_plug",
     "ramp",
     "read_gmsh",
