@@ -26,8 +26,17 @@ from cartilage_fem.boundary_conditions import (  # noqa: E402
     ramp,
 )
 from cartilage_fem.checkpoint import Checkpoint  # noqa: E402
+from cartilage_fem.collective import collective_errors  # noqa: E402
 from cartilage_fem.contact import DrainedOutsideContact, RigidSphereContact  # noqa: E402
-from cartilage_fem.errors import CompactionLimitError, ConvergenceError, DamageIncrementError, InputError  # noqa: E402
+from cartilage_fem.errors import (  # noqa: E402
+    CompactionLimitError,
+    ConvergenceError,
+    DamageIncrementError,
+    InputError,
+    NonFiniteStateError,
+    OutputError,
+)
+from cartilage_fem.force_control import ForceControl, creep_history, cyclic_history  # noqa: E402
 from cartilage_fem.geometry import (  # noqa: E402
     Domain,
     create_box,
@@ -88,12 +97,15 @@ __all__ = [
     "FRPVESMaterial",
     "FRPVESParameters",
     "FibreNetwork",
+    "ForceControl",
     "IndentationStudy",
     "InputError",
     "NeoHookeanMatrix",
+    "NonFiniteStateError",
     "NonlocalAverage",
     "NormalPressure",
     "OsmoticSolid",
+    "OutputError",
     "PermeabilityModel",
     "RigidSphereContact",
     "ScalarHistory",
@@ -107,8 +119,11 @@ __all__ = [
     "VTXSeries",
     "XDMFSeries",
     "boundary_conditions",
+    "collective_errors",
     "configure_logging",
     "create_box",
+    "creep_history",
+    "cyclic_history",
     "depth_from_coordinate",
     "evaluate_at_points",
     "quarter_cylinder",

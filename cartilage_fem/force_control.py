@@ -11,8 +11,8 @@ depth is d_k+1 = d_k + (F_target - F_k) / s_k, with s_k the secant slope of the 
 (at the first trial of a step, the last step's slope). The force rises with the depth (the
 contact stiffness s = dF/dd > 0), so the iteration moves towards the target from both sides;
 a slope that is not positive (no contact yet) is replaced by the last positive one. A step is
-converged when |F - F_target| <= rtol |F_target| + atol. The depth enters the forms only through
-the indenter's centre (a Constant), so no form is rebuilt.
+converged when ``|F - F_target| <= rtol |F_target| + atol``. The depth enters the forms only
+through the indenter's centre (a Constant), so no form is rebuilt.
 
 `ForceControl` wraps the problem for time_stepping.run: the stepper sees one solve per step (its
 Newton iterations summed over the trials) and cuts the step back if the iteration fails.

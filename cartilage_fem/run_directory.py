@@ -43,8 +43,8 @@ def _on_rank_0(comm: MPI.Comm, check) -> None:
         raise InputError(problem)
 
 
-def check_writable_directory(directory: str | Path, comm: MPI.Comm = MPI.COMM_WORLD, what: str = "output "
-                             "directory") -> None:
+def check_writable_directory(directory: str | Path, comm: MPI.Comm = MPI.COMM_WORLD,
+                             what: str = "output directory") -> None:
     """Create directory if needed and write (and remove) a probe file in it (collective).
 
     Raises:
