@@ -5,6 +5,8 @@ write a mesh::
     cartilage-fem sweep sweep.toml                the rates times other keys over a grid
     cartilage-fem report results/indentation      table.md/.csv and the figures
     cartilage-fem mesh --level 10k --out plug.msh (or --layered l3, or --dome)
+    mpiexec -n 4 cartilage-fem run study.toml --groups 2   the rates side by side, 2 ranks each
+                                                  (also `sweep`; [parallel] groups; studies.groups)
 
 A bad input (configuration key, value, file) prints one line naming it and exits with status 2,
 before any mesh is built.
@@ -22,6 +24,7 @@ from cartilage_fem.geometry import read_gmsh, write_dome, write_layered_plug, wr
 from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
 from cartilage_fem.studies.config import SINGLE_STUDIES, load_config, resolved, single_study_kind
+from cartilage_fem.studies.groups import number_of_groups, run_config, run_sweep_in_groups
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
 from cartilage_fem.studies.sweep import load_sweep, run_sweep
@@ -35,6 +38,8 @@ def run(args) -> int:
     config = load_config(args.config)
     comm = MPI.COMM_WORLD
     configure_logging(config.log_level)
+    if (groups := number_of_groups(args.groups, config)) > 1:  # the rates side by side
+        return run_config(config, groups, resume=config.resume or args.resume)
     domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
     write_json(config.directory / "config.json", resolved(config), comm)
     for study in config.studies:
@@ -56,7 +61,10 @@ def sweep(args) -> int:
     swept = load_sweep(args.config)
     comm = MPI.COMM_WORLD
     configure_logging(swept.cases[0].config.log_level)
-    rows = run_sweep(swept, comm, resume=args.resume)
+    if (groups := number_of_groups(args.groups, swept.cases[0].config)) > 1:  # the runs side by side
+        rows = run_sweep_in_groups(swept, groups, resume=args.resume)
+    else:
+        rows = run_sweep(swept, comm, resume=args.resume)
     if comm.rank == 0:
         print(swept.directory / "sweep.md")
     return 0 if all(row["complete"] for row in rows) else 1
@@ -89,10 +97,13 @@ def parser() -> argparse.ArgumentParser:
     run_parser = commands.add_parser("run", help="run the study of a configuration file")
     run_parser.add_argument("config", type=Path, help="the study's TOML file")
     run_parser.add_argument("--resume", action="store_true", help="skip finished rates, continue a stopped one")
+    run_parser.add_argument("--groups", type=int, help="run the rates side by side on this many groups of ranks")
     run_parser.set_defaults(action=run)
     sweep_parser = commands.add_parser("sweep", help="run the study's rates times other keys over a grid")
     sweep_parser.add_argument("config", type=Path, help="a study's TOML file with a [sweep] table")
     sweep_parser.add_argument("--resume", action="store_true", help="skip finished runs, continue stopped ones")
+    sweep_parser.add_argument("--groups", type=int, help="run the cases' rates side by side on this many groups "
+                                                         "of ranks")
     sweep_parser.set_defaults(action=sweep)
     report_parser = commands.add_parser("report", help="table and figures of a study's results")
     report_parser.add_argument("results", type=Path, help="the study's output directory (holds rate_<r>/)")

@@ -37,7 +37,8 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
 
 
 @pytest.mark.parametrize("data, message", [
-    ({"studies": {}}, r"unknown section \[studies\]; allowed: \['arcade', 'damage', 'material', 'output', 'study'\]"),
+    ({"studies": {}},
+     r"unknown section \[studies\]; allowed: \['arcade', 'damage', 'material', 'output', 'parallel', 'study'\]"),
     ({"arcade": {"profile": "spiral"}}, r"\[arcade\]: arcade profile must be 'linear' or 'circular', got 'spiral'"),
     ({"arcade": {"deep_end": 0.99}}, r"\[arcade\]: arcade zones need 0 < deep_end < superficial_start"),
     ({"study": {"kind": "unconfined_compression"}, "arcade": {}},
@@ -58,6 +59,10 @@ def test_the_demo_configuration_is_the_paper_study_with_the_defaults():
     ({"damage": {"strain_reference": "current"}}, r"strain_reference must be one of \('reference', 'swollen'\)"),
     ({"damage": {"fibre_onset": 0.3}}, r"\[damage\]: damage needs 0 < onset < failure strain"),
     ({"output": {"log_level": "LOUD"}}, r"output.log_level = 'LOUD'; allowed: \['DEBUG', 'INFO'"),
+    ({"parallel": {"groups": 0}}, r"parallel.groups = 0: expected at least 1 group of ranks"),
+    ({"parallel": {"ranks": 2}}, r"unknown key parallel.ranks; allowed: \['groups'\]"),
+    ({"study": {"kind": "confined_compression"}, "parallel": {"groups": 2}},
+     r"parallel.groups = 2: the confined_compression study is a single run"),
     ({"output": {"resume": "yes"}}, r"output.resume = 'yes': expected a bool"),
     ({"output": {"vtx": 1}}, r"output.vtx = 1: expected a bool"),
     ({"study": {"factorisation_reuse": 0}}, r"factorisation_reuse must be >= 1 Krylov iteration, got 0"),

@@ -18,6 +18,8 @@ one place, every key checked before any mesh is built::
     resume = false
     log_level = "INFO"
     vtx = false             # also solution_{displacement,pressure,fields}.bp (VTX, own degrees)
+    [parallel]
+    groups = 1              # run the rates side by side on this many groups of ranks (studies.groups)
 
 An unknown section or key, a value of the wrong type or out of range each give one InputError
 naming the key, the value and what is allowed. `demos/indentation_study.toml` is the paper's
@@ -53,6 +55,7 @@ UNCONFINED_RATES = (0.001, 0.1)  # 1/s, demos/unconfined_compression_rates.py
 STUDY_KEYS = [f.name for f in fields(IndentationStudy) if f.name not in ("rate", "parameters", "arcade", "damage")]
 OUTPUT_DEFAULTS = {"directory": "results/indentation", "swollen_cache": "", "resume": False, "log_level": "INFO",
                    "vtx": False}
+PARALLEL_DEFAULTS = {"groups": 1}  # [parallel], any study kind of several runs (studies.groups)
 
 
 @dataclass(frozen=True)
@@ -67,6 +70,7 @@ class StudyConfig:
     resume: bool
     log_level: str
     vtx: bool = False  # also the state at its own degrees in ADIOS2 VTX files (io.VTXSeries)
+    groups: int = 1  # groups of ranks that run the rates side by side (studies.groups)
 
 
 def load_config(path: str | Path) -> StudyConfig:
@@ -96,7 +100,7 @@ def read_toml(path: Path) -> dict:
 
 def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
     """Check a configuration already read from TOML; relative paths are taken from base."""
-    sections = {"study", "material", "arcade", "damage", "output"}
+    sections = {"study", "material", "arcade", "damage", "output", "parallel"}
     if "sweep" in data:
         raise InputError("a [sweep] table is run by `cartilage-fem sweep`, not `cartilage-fem run`")
     for name, value in data.items():
@@ -108,9 +112,12 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
     kind = study.pop("kind", "indentation")
     if kind not in STUDY_KINDS:
         raise InputError(f"study.kind = {kind!r}; allowed: {list(STUDY_KINDS)}")
+    groups = _groups(data)
     if kind == "unconfined_compression":
-        return _parse_unconfined_compression(data, study, base)
+        return dataclasses.replace(_parse_unconfined_compression(data, study, base), groups=groups)
     if kind in SINGLE_STUDIES:
+        if groups != 1:
+            raise InputError(f"parallel.groups = {groups}: the {kind} study is a single run; remove [parallel]")
         return _parse_single_study(kind, data, study, base)
     rates = study.pop("rates", list(PAPER_RATES))
     mesh = study.pop("mesh", None)
@@ -133,7 +140,15 @@ def parse_config(data: dict, base: Path = Path(".")) -> StudyConfig:
     cache = output["swollen_cache"]
     swollen_cache = None if cache == "none" else (base / cache if cache else directory / "swollen")
     return StudyConfig(studies, None if mesh is None else base / mesh, directory, swollen_cache,
-                       output["resume"], output["log_level"].upper(), output["vtx"])
+                       output["resume"], output["log_level"].upper(), output["vtx"], groups)
+
+
+def _groups(data: dict) -> int:
+    """[parallel] groups: a whole number >= 1 (whether the ranks divide into them is checked at run time)."""
+    groups = _checked("parallel", data.get("parallel", {}), PARALLEL_DEFAULTS).get("groups", 1)
+    if groups < 1:
+        raise InputError(f"parallel.groups = {groups}: expected at least 1 group of ranks")
+    return groups
 
 
 def _parse_unconfined_compression(data: dict, study: dict, base: Path) -> StudyConfig:
@@ -191,7 +206,8 @@ def resolved(config: StudyConfig) -> dict:
         study = {k: v for k, v in dataclasses.asdict(first).items() if k not in ("rate", "parameters")}
         return {"study": {"kind": "unconfined_compression", "rates": [s.rate for s in config.studies], **study},
                 "material": dataclasses.asdict(first.parameters),
-                "output": {"directory": str(config.directory), "log_level": config.log_level}}
+                "output": {"directory": str(config.directory), "log_level": config.log_level},
+                "parallel": {"groups": config.groups}}
     study = {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
     study.update(rates=[s.rate for s in config.studies], mesh=None if config.mesh is None else str(config.mesh))
     return {"study": study, "material": dataclasses.asdict(first.parameters),
@@ -199,7 +215,8 @@ def resolved(config: StudyConfig) -> dict:
             "damage": {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first.damage).items()},
             "output": {"directory": str(config.directory),
                        "swollen_cache": "none" if config.swollen_cache is None else str(config.swollen_cache),
-                       "resume": config.resume, "log_level": config.log_level, "vtx": config.vtx}}
+                       "resume": config.resume, "log_level": config.log_level, "vtx": config.vtx},
+            "parallel": {"groups": config.groups}}
 
 
 def _output(data: dict, defaults: dict) -> dict:
