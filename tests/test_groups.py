@@ -75,3 +75,43 @@ def test_groups_that_do_not_fit_the_ranks_are_refused_before_any_mesh(tmp_path, 
     assert cli(["run", str(config), "--groups", groups]) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "out").exists()  # not even config.json
+
+
+# Two rates on two groups of one rank, each run replaced by `work` (no mesh, no solve): the
+# exit status of the world when the group of 60 mm/min fails.
+FAILING = """\
+import sys, time
+from cartilage_fem.cli import main
+from cartilage_fem.errors import ConvergenceError
+from cartilage_fem.studies import groups
+
+def work(study, out, comm, **kwargs):
+    if study.rate == 60.0:
+        raise {error}("the group of 60 mm/min fails")
+    time.sleep(5.0)  # the other group is still running when it does
+    (out / "done").parent.mkdir(parents=True, exist_ok=True)
+    (out / "done").write_text("")
+
+groups.build = lambda study, comm, domain: None
+groups.swell = lambda study, setup, cache: None
+groups.run_study = work
+sys.exit(main(["run", "study.toml", "--groups", "2"]))
+"""
+
+
+@pytest.mark.skipif(UNDER_MPIEXEC or MPIEXEC is None, reason="starts its own 2-rank runs")
+@pytest.mark.parametrize("error, status", [("ConvergenceError", 1), ("RuntimeError", None)])
+def test_a_failing_group_ends_the_world_with_a_nonzero_status(tmp_path, error, status):
+    # ConvergenceError is raised on all of its group's ranks: logged, the other group finishes
+    # its run, status 1. Any other error may be on some ranks only: every group ends at once
+    # (COMM_WORLD.Abort, a status that is not 0), not waiting forever for the failed one.
+    (tmp_path / "study.toml").write_text('[study]\nrates = [120.0, 60.0]\n[output]\ndirectory = "out"\n')
+    ended = subprocess.run([MPIEXEC, "-n", "2", sys.executable, "-c", FAILING.format(error=error)], cwd=tmp_path,
+                           timeout=120, capture_output=True, text=True)
+    assert "the group of 60 mm/min fails" in ended.stdout + ended.stderr
+    if status is None:
+        assert ended.returncode != 0
+        assert not (tmp_path / "out" / "rate_120" / "done").exists()  # ended before the 5 s of the other run
+    else:
+        assert ended.returncode == status
+        assert (tmp_path / "out" / "rate_120" / "done").exists()

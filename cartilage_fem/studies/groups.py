@@ -13,7 +13,8 @@ sequential run would.
 One free-swollen state per model: before any run, each distinct free-swollen state the runs
 start from (the mesh and every setting but the loading's: indentation.swelling_key) is brought
 into the swollen-state cache by one group (dealt round-robin too), the world waits on a barrier,
-and every run then loads it. The cache key holds the number of ranks and a state's arrays are in
+and every run then loads it (so a run's summary counts no swelling in its wall time; a swelling
+that fails is logged and the runs that start from it are not run). The cache key holds the number of ranks and a state's arrays are in
 the local numbering of its partition, so only groups of one size could share a state: hence the
 equal sizes (and the same partition of the same mesh on every group of n ranks, which the cache
 already assumes between separate runs). With swollen_cache = "none" every run swells for itself,
@@ -24,13 +25,15 @@ Messages: each group's rank 0 prints with a "[group g]" prefix, and each run's m
 (InputError; both are raised on every rank of the group) is logged and the group goes on with its
 next run; the world then ends with status 1. Any other exception may be on some ranks of a group
 only and leave the rest of the group waiting in a collective: it is logged with its traceback and
-the world ends at once with COMM_WORLD.Abort(1).
+the world ends at once with COMM_WORLD.Abort(1) (status 1).
 """
 
 import dataclasses
 import json
 import logging
+import os
 import sys
+import time
 import traceback
 from contextlib import contextmanager
 from pathlib import Path
@@ -64,6 +67,7 @@ class Run:
     mesh: Path | None
     swollen_cache: Path | None
     vtx: bool = False
+    resume: bool = False  # the configuration's output.resume
 
 
 def number_of_groups(option: int | None, config: StudyConfig) -> int:
@@ -134,7 +138,8 @@ def run_sweep_in_groups(sweep, groups: int, resume: bool = False, comm: MPI.Comm
     from cartilage_fem.studies.sweep import sweep_table, write_sweep_report
 
     runs = [Run(study, sweep.directory / case.name / f"rate_{study.rate:g}", case.config.mesh,
-                sweep.directory / "swollen", case.config.vtx) for case in sweep.cases for study in case.config.studies]
+                sweep.directory / "swollen", case.config.vtx, case.config.resume)
+            for case in sweep.cases for study in case.config.studies]
     sub, group = split(comm, groups, len(runs))
     for case in sweep.cases:
         write_json(sweep.directory / case.name / "config.json",
@@ -162,15 +167,18 @@ def run_all(runs: list[Run], sub: MPI.Comm, group: int, comm: MPI.Comm, log_leve
     logger.info("%d run(s) on %d groups of %d rank(s)", len(runs), groups, sub.size)
     meshes = {}
     try:
+        unswollen = []  # the swelling identities whose free swelling failed
+        for first in distinct_swellings(runs)[group::groups]:
+            if _guarded(first, sub, lambda run=first: _swell_into_cache(run, sub, meshes), what="free swelling"):
+                unswollen.append(_swelling_identity(first))
+        unswollen = set(_gathered(unswollen, comm, sub))  # every group waits until every state is in the cache
         failed = []
-        swellings = distinct_swellings(runs)
-        for first in swellings[group::groups]:
-            failed += _guarded(first, sub, lambda run=first: _swell_into_cache(run, sub, meshes),
-                               what="free swelling")
-        if comm.allreduce(len(failed)):  # every group waits here until every state is in the cache
-            return _gathered(failed, comm, sub)
         for run in runs[group::groups]:
-            failed += _guarded(run, sub, lambda run=run: _run(run, sub, meshes, resume), what="run")
+            if run.swollen_cache is not None and _swelling_identity(run) in unswollen:
+                logger.error("%s: not run, its free swelling failed", run.out)
+                failed.append(run.out)
+                continue
+            failed += _guarded(run, sub, lambda run=run: _run(run, sub, meshes, resume or run.resume), what="run")
         return _gathered(failed, comm, sub)
     finally:
         sub.Free()
@@ -231,11 +239,22 @@ def _guarded(run: Run, comm: MPI.Comm, work, what: str) -> list[Path]:
         print(f"cartilage-fem: {what} of {run.out} raised on world rank {MPI.COMM_WORLD.rank}; ending every group:\n"
               f"{traceback.format_exc()}", file=sys.stderr, flush=True)
         MPI.COMM_WORLD.Abort(1)
+        os._exit(1)  # MPICH's Abort may return on the calling rank before the process manager ends it
 
 
-def _gathered(failed: list[Path], comm: MPI.Comm, sub: MPI.Comm) -> list[Path]:
-    """Every group's failed runs, on every rank of comm (each group's rank 0 gives its own)."""
-    return [out for part in comm.allgather(failed if sub.rank == 0 else []) for out in part]
+def _gathered(items: list, comm: MPI.Comm, sub: MPI.Comm) -> list:
+    """Every group's items (e.g. its failed runs) on every rank of comm, each group's rank 0 giving
+    its own, once every group has come here."""
+    polite_barrier(comm)
+    return [item for part in comm.allgather(items if sub.rank == 0 else []) for item in part]
+
+
+def polite_barrier(comm: MPI.Comm, poll: float = 0.05) -> None:
+    """comm's barrier, the ranks that wait sleeping between polls: MPI's blocking waits spin and
+    would keep a core busy for as long as the slowest group runs."""
+    request = comm.Ibarrier()
+    while not request.Test():
+        time.sleep(poll)
 
 
 @contextmanager
