@@ -13,6 +13,8 @@ case's rates into `<directory>/<case>/rate_<r>/` (case "length=0.025", or "E1=4,
 two keys), each run resumable as a study's (`--resume`). The cases share one swollen-state
 cache, so cases that differ only in their loading swell once. A run that fails (Newton at the
 smallest step, the compaction limit) is logged and reported as incomplete; the other cases go on.
+`--groups N` (or `[parallel] groups = N`) runs the cases' rates side by side on N groups of ranks
+(studies.groups).
 
 The results: `sweep.md` and `sweep.csv`, a row per case and rate with the swept values and the
 indentation report's quantities (studies.indentation_report.comparison_table), and the figures
