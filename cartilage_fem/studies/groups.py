@@ -18,7 +18,7 @@ that fails is logged and the runs that start from it are not run). The cache key
 the local numbering of its partition, so only groups of one size could share a state: hence the
 equal sizes (and the same partition of the same mesh on every group of n ranks, which the cache
 already assumes between separate runs). With swollen_cache = "none" every run swells for itself,
-as it does without groups.
+as it does without groups, and so does every unconfined-compression run (it has no cache).
 
 Messages: each group's rank 0 prints with a "[group g]" prefix, and each run's messages also go to
 <run directory>/run.log. A run whose Newton fails (ConvergenceError) or whose input is refused
