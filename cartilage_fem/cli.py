@@ -5,6 +5,8 @@ write a mesh::
     cartilage-fem sweep sweep.toml                the rates times other keys over a grid
     cartilage-fem report results/indentation      table.md/.csv and the figures
     cartilage-fem mesh --level 10k --out plug.msh (or --layered l3, or --dome)
+    mpiexec -n 4 cartilage-fem run study.toml --groups 2   the rates side by side, 2 ranks each
+                                                  (also `sweep`; [parallel] groups; studies.groups)
 
 A bad input (configuration key, value, file, an output directory that cannot be written, a
 directory another run holds, a resume with other settings) prints one line naming it and exits
@@ -27,6 +29,7 @@ from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
 from cartilage_fem.run_directory import RunLock, check_readable_file, check_writable_directory
 from cartilage_fem.studies.config import SINGLE_STUDIES, load_config, resolved, single_study_kind
+from cartilage_fem.studies.groups import number_of_groups, run_config, run_sweep_in_groups
 from cartilage_fem.studies.indentation import run_study
 from cartilage_fem.studies.indentation_report import find_rate_dirs, markdown_table, write_report
 from cartilage_fem.studies.sweep import load_sweep, run_sweep
@@ -40,8 +43,11 @@ def run(args) -> int:
     config = load_config(args.config)
     comm = MPI.COMM_WORLD
     configure_logging(config.log_level)
+    groups = number_of_groups(args.groups, config)  # refused before anything is written
     check_paths(config, comm)
     with RunLock(config.directory, comm):
+        if groups > 1:  # the rates side by side
+            return run_config(config, groups, resume=config.resume or args.resume)
         domain = None if config.mesh is None else read_gmsh(config.mesh, comm)
         write_json(config.directory / "config.json", resolved(config), comm)
         run_studies(config, domain, comm, resume=args.resume)
@@ -78,11 +84,15 @@ def sweep(args) -> int:
     swept = load_sweep(args.config)
     comm = MPI.COMM_WORLD
     configure_logging(swept.cases[0].config.log_level)
+    groups = number_of_groups(args.groups, swept.cases[0].config)
     for case in swept.cases:
         check_paths(case.config, comm)
     check_writable_directory(swept.directory, comm, "the sweep's output.directory")
     with RunLock(swept.directory, comm):
-        rows = run_sweep(swept, comm, resume=args.resume)
+        if groups > 1:  # the runs side by side
+            rows = run_sweep_in_groups(swept, groups, resume=args.resume)
+        else:
+            rows = run_sweep(swept, comm, resume=args.resume)
     if comm.rank == 0:
         print(swept.directory / "sweep.md")
     return 0 if all(row["complete"] for row in rows) else 1
@@ -115,10 +125,13 @@ def parser() -> argparse.ArgumentParser:
     run_parser = commands.add_parser("run", help="run the study of a configuration file")
     run_parser.add_argument("config", type=Path, help="the study's TOML file")
     run_parser.add_argument("--resume", action="store_true", help="skip finished rates, continue a stopped one")
+    run_parser.add_argument("--groups", type=int, help="run the rates side by side on this many groups of ranks")
     run_parser.set_defaults(action=run)
     sweep_parser = commands.add_parser("sweep", help="run the study's rates times other keys over a grid")
     sweep_parser.add_argument("config", type=Path, help="a study's TOML file with a [sweep] table")
     sweep_parser.add_argument("--resume", action="store_true", help="skip finished runs, continue stopped ones")
+    sweep_parser.add_argument("--groups", type=int, help="run the cases' rates side by side on this many groups "
+                                                         "of ranks")
     sweep_parser.set_defaults(action=sweep)
     report_parser = commands.add_parser("report", help="table and figures of a study's results")
     report_parser.add_argument("results", type=Path, help="the study's output directory (holds rate_<r>/)")
