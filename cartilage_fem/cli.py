@@ -84,7 +84,8 @@ def sweep(args) -> int:
     swept = load_sweep(args.config)
     comm = MPI.COMM_WORLD
     configure_logging(swept.cases[0].config.log_level)
-    groups = number_of_groups(args.groups, swept.cases[0].config)
+    runs = sum(len(case.config.studies) for case in swept.cases)
+    groups = number_of_groups(args.groups, swept.cases[0].config, runs=runs)
     for case in swept.cases:
         check_paths(case.config, comm)
     check_writable_directory(swept.directory, comm, "the sweep's output.directory")

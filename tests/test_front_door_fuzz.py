@@ -66,7 +66,9 @@ def _value(rng: random.Random, default):
     if choice < 0.7 and isinstance(default, bool):
         return not default
     if choice < 0.7 and isinstance(default, int | float):
-        return type(default)(default * rng.choice([0.5, 0.9, 1.1, 2.0, -1.0, 0.0])) if default else rng.choice([0, 1, 2])
+        if not default:
+            return rng.choice([0, 1, 2])
+        return type(default)(default * rng.choice([0.5, 0.9, 1.1, 2.0, -1.0, 0.0]))
     if choice < 0.7 and isinstance(default, str):
         return rng.choice(STRINGS)
     return rng.choice([math.nan, math.inf, -math.inf, 1e300, -1e-300, 0, -1, 3, 0.5, 2**63 - 1, True, False,

@@ -14,8 +14,9 @@ One free-swollen state per model: before any run, each distinct free-swollen sta
 start from (the mesh and every setting but the loading's: indentation.swelling_key) is brought
 into the swollen-state cache by one group (dealt round-robin too), the world waits on a barrier,
 and every run then loads it (so a run's summary counts no swelling in its wall time; a swelling
-that fails is logged and the runs that start from it are not run). The cache key holds the number of ranks and a state's arrays are in
-the local numbering of its partition, so only groups of one size could share a state: hence the
+that fails is logged and the runs that start from it are not run). The cache key holds the
+number of ranks and a state's arrays are in the local numbering of its partition, so only
+groups of one size could share a state: hence the
 equal sizes (and the same partition of the same mesh on every group of n ranks, which the cache
 already assumes between separate runs). With swollen_cache = "none" every run swells for itself,
 as it does without groups, and so does every unconfined-compression run (it has no cache).
@@ -70,18 +71,43 @@ class Run:
     resume: bool = False  # the configuration's output.resume
 
 
-def number_of_groups(option: int | None, config: StudyConfig) -> int:
-    """The --groups option if given, else the configuration's [parallel] groups.
+def number_of_groups(option: int | None, config: StudyConfig, runs: int | None = None,
+                     comm: MPI.Comm = MPI.COMM_WORLD) -> int:
+    """The --groups option if given, else the configuration's [parallel] groups, checked against
+    the ranks and the runs (check_fit) before anything is written.
+
+    Args:
+        option: the --groups option (None: not given).
+        config: the configuration (the first case's for a sweep).
+        runs: the runs to share out (default: the configuration's studies).
+        comm: the communicator to split.
 
     Raises:
-        InputError: a number of groups below 1, or above 1 for a study of a single run.
+        InputError: a number of groups below 1, above 1 for a study of a single run, or one
+            that does not fit the ranks and runs.
     """
     groups = config.groups if option is None else option
     if groups < 1:
         raise InputError(f"--groups {groups}: expected at least 1 group of ranks")
     if groups > 1 and single_study_kind(config.studies[0]) is not None:
         raise InputError(f"--groups {groups}: the {single_study_kind(config.studies[0])} study is a single run")
+    if groups > 1:
+        check_fit(comm.size, groups, len(config.studies) if runs is None else runs)
     return groups
+
+
+def check_fit(ranks: int, groups: int, runs: int) -> None:
+    """Refuse groups of unequal sizes, or more groups than runs.
+
+    Raises:
+        InputError: naming the numbers.
+    """
+    if ranks % groups:
+        raise InputError(f"--groups {groups} on {ranks} rank(s): the groups must be of one size (the "
+                         "swollen state is shared by groups of one size), so the ranks must be a multiple of "
+                         "the groups")
+    if groups > runs:
+        raise InputError(f"--groups {groups}: more groups than the {runs} run(s) to share out")
 
 
 def split(comm: MPI.Comm, groups: int, runs: int) -> tuple[MPI.Comm, int]:
@@ -89,14 +115,9 @@ def split(comm: MPI.Comm, groups: int, runs: int) -> tuple[MPI.Comm, int]:
 
     Raises:
         InputError: on every rank, before any work, if the ranks do not divide into the groups
-            or there are more groups than runs.
+            or there are more groups than runs (check_fit).
     """
-    if comm.size % groups:
-        raise InputError(f"--groups {groups} on {comm.size} rank(s): the groups must be of one size (the "
-                         "swollen state is shared by groups of one size), so the ranks must be a multiple of "
-                         "the groups")
-    if groups > runs:
-        raise InputError(f"--groups {groups}: more groups than the {runs} run(s) to share out")
+    check_fit(comm.size, groups, runs)
     group = comm.rank // (comm.size // groups)
     return comm.Split(color=group, key=comm.rank), group
 
