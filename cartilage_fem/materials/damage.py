@@ -88,6 +88,7 @@ def collagen_damage(fibre_damage, primary_to_secondary):
 
 
 STRAIN_REFERENCES = ("reference", "swollen")
+NORMALISATIONS = ("per_point", "full_space")  # nonlocal_averaging.NORMALISATIONS
 
 
 @dataclass(frozen=True)
@@ -125,9 +126,13 @@ class DamageParameters:
             default), the free-swollen equilibrium (fibres ln(``|F a0|`` / ``|F_sw a0|``), matrix
             Hencky strains of F F_sw^-1), or "reference", the stress-free mesh. docs/model.md
             §9.1; docs/validation.md measures the effect and gives the reasons for the default.
+        normalisation: [choice] of Eq. 10's weights (nonlocal_averaging): "per_point" (the
+            default), each row divided by its own sum, or "full_space", the printed constant:
+            the kernel's mass outside the body is lost at free surfaces and mirrored at the
+            symmetry planes given to Damage. docs/model.md §9.4.
 
     Raises:
-        InputError: an unknown strain_reference, thresholds not 0 < onset < failure, a length not
+        InputError: an unknown strain_reference or normalisation, thresholds not 0 < onset < failure, a length not
             > 0, or cutoff, max_increment, damaged_threshold, snapback_time_step or
             max_degradation out of range.
     """
@@ -153,10 +158,15 @@ class DamageParameters:
     # "reference", the stress-free mesh. The thresholds come from a study of loading (Hosseini
     # et al. 2014), and the swollen reference reproduces the paper's onset (docs/validation.md).
     strain_reference: str = "swollen"
+    # [choice] Eq. 10's normalisation: "per_point" (each row by its own sum) or "full_space" (the
+    # printed constant; mass outside the body lost at free surfaces, mirrored at symmetry planes)
+    normalisation: str = "per_point"
 
     def __post_init__(self):
         if self.strain_reference not in STRAIN_REFERENCES:
             raise InputError(f"strain_reference must be one of {STRAIN_REFERENCES}, got {self.strain_reference!r}")
+        if self.normalisation not in NORMALISATIONS:
+            raise InputError(f"normalisation must be one of {NORMALISATIONS}, got {self.normalisation!r}")
         if not 0 < self.fibre_onset < self.fibre_failure or not 0 < self.matrix_onset < self.matrix_failure:
             raise InputError(f"damage needs 0 < onset < failure strain for fibres and matrix, got {self}")
         if self.length is not None and not self.length > 0:
@@ -176,6 +186,9 @@ class Damage:
 
     Args:
         parameters: the thresholds, non-local length and step control.
+        symmetry_facets: the symmetry planes of a reduced model, for the "full_space"
+            normalisation: one array of local facet indices per plane, of the mesh bind will
+            get (ignored by "per_point", whose rows need no mirror).
 
     Attributes:
         parameters: the DamageParameters.
@@ -189,8 +202,9 @@ class Damage:
         averaging: the Eq. 10 operator (NonlocalAverage), None for local damage.
     """
 
-    def __init__(self, parameters: DamageParameters = DamageParameters()):
+    def __init__(self, parameters: DamageParameters = DamageParameters(), symmetry_facets=()):
         self.parameters = parameters
+        self.symmetry_facets = list(symmetry_facets)
         self.last_increment = 0.0  # the largest damage increment of the last accepted step
 
     def bind(self, msh, form_degree: int, num_fibres: int, primary_to_secondary: float, dt=None):
@@ -236,7 +250,10 @@ class Damage:
             self.F_sw.x.array.reshape(-1, 9)[:] = np.eye(3).ravel()
         self.averaging = None
         if self.parameters.length is not None:
-            self.averaging = NonlocalAverage(self._scalar, self.parameters.length, self.parameters.cutoff)
+            full_space = self.parameters.normalisation == "full_space"
+            self.averaging = NonlocalAverage(self._scalar, self.parameters.length, self.parameters.cutoff,
+                                             self.parameters.normalisation,
+                                             self.symmetry_facets if full_space else ())
         self._onsets = np.array([self.parameters.fibre_onset] * num_fibres + [self.parameters.matrix_onset])
         self._failures = np.array([self.parameters.fibre_failure] * num_fibres + [self.parameters.matrix_failure])
 

@@ -359,8 +359,10 @@ def build(study: IndentationStudy, comm, domain=None) -> IndentationSetup:
     else:
         depth = depth_from_coordinate(domain.mesh, surface=study.thickness, bone=0.0)
         fibres = FibreNetwork.arcade(depth, study.arcade)
+    # the quarter plug's symmetry planes, mirrored by Eq. 10's "full_space" normalisation
+    symmetry = [domain.facets(domain.tag(name)) for name in ("symmetry_x", "symmetry_y")]
     material = FRPVESMaterial(Composition.from_depth(depth, discretisation.quadrature_degree),
-                              fibres, study.parameters, Damage(study.damage))
+                              fibres, study.parameters, Damage(study.damage, symmetry_facets=symmetry))
     indenter = Indenter(study)
     contact = RigidSphereContact("top", study.indenter_radius, indenter.centre, study.penalty,
                                  study.augmentations, study.penetration_tolerance,
