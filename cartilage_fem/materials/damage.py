@@ -1,8 +1,23 @@
 """Strain-driven damage of the collagen fibres and the matrix (Eqs. 10-14), staggered.
 
 History variables at the quadrature points: kappa_i (i = 1..9) is the largest non-locally
-averaged log strain fibre i has seen, kappa_m the largest averaged deviatoric strain of the
-matrix (Eq. 12). Damage follows from Eq. 11 and scales each constituent's stress by (1 - D)
+averaged strain fibre i has seen (log strain by default), kappa_m the largest averaged
+deviatoric strain of the matrix (Eq. 12).
+
+[choice] What is averaged (`averaged_quantity`): "current_strain" (the default) averages each
+step's strains and keeps the largest average, kappa = max_t avg(eps(t)); "local_history", the
+paper's wording ("the weighing function then multiplies the local strain history variable"),
+keeps the local history kappa_loc = max_t eps(t) at every point and averages it,
+kappa = avg(kappa_loc). The two agree while every point's strain only grows; where a strain peak
+passes, the second remembers the peak's whole path at once and is the larger (the weights are
+positive, so avg(max eps) >= max avg(eps)).
+
+[choice] The fibre strain that drives damage (`fibre_strain`): "log", ln(lambda) (Wilson's
+fibril strain, the default), "green_lagrange", (lambda^2 - 1)/2, or "nominal", lambda - 1 (the
+strain of an Abaqus UMAT, usually); lambda from the strain reference. The thresholds are the
+published ones whatever the measure. The matrix's Eq. 12 strain stays Hencky.
+
+Damage follows from Eq. 11 and scales each constituent's stress by (1 - D)
 (Eq. 13); the osmotic pressure is not damaged. After each converged step the strains are averaged
 (Eq. 10, non-local, or not at all for "local" damage), the history variables updated (damage never
 decreases) and the new damage used from the next step on. A step whose damage grows by more than
@@ -32,7 +47,7 @@ from dolfinx import fem
 
 from cartilage_fem.errors import DamageIncrementError, InputError
 from cartilage_fem.kinematics import right_cauchy_green
-from cartilage_fem.materials.fibril import fibre_log_strain, fibre_stretch
+from cartilage_fem.materials.fibril import fibre_stretch
 from cartilage_fem.nonlocal_averaging import NonlocalAverage, point_volumes
 from cartilage_fem.parallel import global_max, global_sum
 from cartilage_fem.quadrature import interpolate_expression, quadrature_space
@@ -89,6 +104,30 @@ def collagen_damage(fibre_damage, primary_to_secondary):
 
 STRAIN_REFERENCES = ("reference", "swollen")
 NORMALISATIONS = ("per_point", "full_space")  # nonlocal_averaging.NORMALISATIONS
+AVERAGED_QUANTITIES = ("current_strain", "local_history")
+FIBRE_STRAINS = ("log", "green_lagrange", "nominal")
+
+
+def fibre_strain(stretch, measure: str = "log"):
+    """The fibre strain that drives damage, of a fibre stretch (UFL or numpy).
+
+    Args:
+        stretch: lambda (-).
+        measure: "log" ln(lambda), "green_lagrange" (lambda^2 - 1)/2, or "nominal" lambda - 1.
+
+    Returns:
+        The strain (-), of the kind of stretch.
+
+    Raises:
+        InputError: an unknown measure.
+    """
+    if measure == "log":
+        return ufl.ln(stretch) if isinstance(stretch, ufl.core.expr.Expr) else np.log(stretch)
+    if measure == "green_lagrange":
+        return (stretch * stretch - 1) / 2
+    if measure == "nominal":
+        return stretch - 1
+    raise InputError(f"fibre_strain must be one of {FIBRE_STRAINS}, got {measure!r}")
 
 
 @dataclass(frozen=True)
@@ -130,9 +169,15 @@ class DamageParameters:
             default), each row divided by its own sum, or "full_space", the printed constant:
             the kernel's mass outside the body is lost at free surfaces and mirrored at the
             symmetry planes given to Damage. docs/model.md §9.4.
+        averaged_quantity: [choice] what Eq. 10 averages (module docstring): "current_strain"
+            (the default; then the maximum over time) or "local_history" (the local maximum
+            over time, then averaged). docs/model.md §9.1.
+        fibre_strain: [choice] the fibre strain measure that drives damage (module docstring):
+            "log" (the default), "green_lagrange" or "nominal". docs/model.md §9.1.
 
     Raises:
-        InputError: an unknown strain_reference or normalisation, thresholds not 0 < onset < failure, a length not
+        InputError: an unknown strain_reference, normalisation, averaged_quantity or
+            fibre_strain, thresholds not 0 < onset < failure, a length not
             > 0, or cutoff, max_increment, damaged_threshold, snapback_time_step or
             max_degradation out of range.
     """
@@ -161,12 +206,20 @@ class DamageParameters:
     # [choice] Eq. 10's normalisation: "per_point" (each row by its own sum) or "full_space" (the
     # printed constant; mass outside the body lost at free surfaces, mirrored at symmetry planes)
     normalisation: str = "per_point"
+    # [choice] what is averaged: "current_strain" (then the maximum over time) or "local_history"
+    averaged_quantity: str = "current_strain"
+    # [choice] the fibre strain that drives damage: "log", "green_lagrange" or "nominal"
+    fibre_strain: str = "log"
 
     def __post_init__(self):
         if self.strain_reference not in STRAIN_REFERENCES:
             raise InputError(f"strain_reference must be one of {STRAIN_REFERENCES}, got {self.strain_reference!r}")
         if self.normalisation not in NORMALISATIONS:
             raise InputError(f"normalisation must be one of {NORMALISATIONS}, got {self.normalisation!r}")
+        if self.averaged_quantity not in AVERAGED_QUANTITIES:
+            raise InputError(f"averaged_quantity must be one of {AVERAGED_QUANTITIES}, got {self.averaged_quantity!r}")
+        if self.fibre_strain not in FIBRE_STRAINS:
+            raise InputError(f"fibre_strain must be one of {FIBRE_STRAINS}, got {self.fibre_strain!r}")
         if not 0 < self.fibre_onset < self.fibre_failure or not 0 < self.matrix_onset < self.matrix_failure:
             raise InputError(f"damage needs 0 < onset < failure strain for fibres and matrix, got {self}")
         if self.length is not None and not self.length > 0:
@@ -194,6 +247,8 @@ class Damage:
         parameters: the DamageParameters.
         D: damage of each constituent (n + 1 components per damage point, set by bind).
         kappa: the history variables kappa_i and kappa_m (Eq. 12), likewise.
+        kappa_local: with averaged_quantity "local_history", the local histories max_t eps
+            (likewise), else None.
         matrix_strain: the local Eq. 12 strain of the last accepted state (an output: what drives
             D_m).
         F_sw: the free-swollen deformation gradient, with strain_reference "swollen" (else None).
@@ -234,6 +289,10 @@ class Damage:
         self._in_form = self.D if quadrature_degree == form_degree else \
             fem.Function(quadrature_space(msh, form_degree, (n,)), name="damage_in_form")
         self.kappa = fem.Function(self.Q, name="kappa")
+        self.kappa_local = None
+        if self.parameters.averaged_quantity == "local_history":
+            self.kappa_local = fem.Function(self.Q, name="kappa_local")
+        self._trial_kappa_local = None
         self._work = fem.Function(self.Q)
         self._trial_D = self._trial_kappa = None  # set by trial_update, used by accept
         self._trial_increment = 0.0
@@ -287,18 +346,20 @@ class Damage:
     def internal_state(self) -> tuple:
         """The Functions that carry the damage state from step to step."""
         return (self.kappa, self.D, self.matrix_strain) + \
-            (() if self._in_form is self.D else (self._in_form,)) + (() if self.F_sw is None else (self.F_sw,))
+            (() if self._in_form is self.D else (self._in_form,)) + (() if self.F_sw is None else (self.F_sw,)) + \
+            (() if self.kappa_local is None else (self.kappa_local,))
 
     # -- staggered update ----------------------------------------------------------------------
     def strain_expression(self, F, directions):
         """The local strains that drive damage, compiled at the damage points.
 
-        The log strain of each fibre (unit reference directions a0), then the 6 entries of the
-        right Cauchy-Green tensor (the matrix's principal log strains come from its eigenvalues,
-        in numpy).
+        The strain of each fibre (unit reference directions a0; fibre_strain of its stretch, in
+        the parameters' measure), then the 6 entries of the right Cauchy-Green tensor (the
+        matrix's principal log strains come from its eigenvalues, in numpy).
 
-        Measured from the strain reference: from the stress-free mesh, ln ``|F a0|`` and
-        C = F^T F; from the swollen state F_sw, ln(``|F a0|`` / ``|F_sw a0|``) and C of F F_sw^-1.
+        Measured from the strain reference: from the stress-free mesh, the stretch ``|F a0|``
+        and C = F^T F; from the swollen state F_sw, the stretch ``|F a0|`` / ``|F_sw a0|`` and C
+        of F F_sw^-1.
 
         Args:
             F: the deformation gradient (UFL).
@@ -308,11 +369,12 @@ class Damage:
         Returns:
             A fem.Expression of n + 6 values per damage point (for local_strains).
         """
+        measure = self.parameters.fibre_strain
         if self.F_sw is None:
-            fibres = [fibre_log_strain(F, a0) for a0 in directions]
+            fibres = [fibre_strain(fibre_stretch(F, a0), measure) for a0 in directions]
             C = right_cauchy_green(F)
         else:
-            fibres = [ufl.ln(fibre_stretch(F, a0) / fibre_stretch(self.F_sw, a0)) for a0 in directions]
+            fibres = [fibre_strain(fibre_stretch(F, a0) / fibre_stretch(self.F_sw, a0), measure) for a0 in directions]
             C = right_cauchy_green(F * ufl.inv(self.F_sw))
         entries = [C[0, 0], C[1, 1], C[2, 2], C[0, 1], C[0, 2], C[1, 2]]
         points = self.Q.element.interpolation_points
@@ -340,14 +402,14 @@ class Damage:
         return self.summary()
 
     def local_strains(self, strain_expression) -> np.ndarray:
-        """(points, n) array: fibre log strains and the matrix deviatoric strain (Eq. 12).
+        """(points, n) array: fibre strains and the matrix deviatoric strain (Eq. 12).
 
         Args:
             strain_expression: the compiled strains of strain_expression().
 
         Returns:
-            One row per local damage point (incl. ghost cells), the n fibres' log strains and
-            then the matrix's deviatoric strain (-).
+            One row per local damage point (incl. ghost cells), the n fibres' strains (in the
+            parameters' fibre_strain measure) and then the matrix's deviatoric strain (-).
         """
         msh = self.Q.mesh
         num_cells = msh.topology.index_map(3).size_local + msh.topology.index_map(3).num_ghosts
@@ -390,14 +452,32 @@ class Damage:
         n = self.num_fibres + 1
         local = self.local_strains(strain_expression)
         self._trial_matrix_strain = local[:, -1].copy()
-        averaged = self.average(local)
-        kappa = np.maximum(self.kappa.x.array.reshape(-1, n), averaged)
+        kappa, self._trial_kappa_local = self.updated_history(local)
         D = np.maximum(self.D.x.array.reshape(-1, n), damage_from_history(kappa, self._onsets, self._failures))
         self._trial_kappa, self._trial_D = kappa.ravel(), D.ravel()
         owned = self.Q.dofmap.index_map.size_local * n
         self._trial_increment = global_max(self.Q.mesh.comm, self._trial_D[:owned] - self.D.x.array[:owned],
                                            empty=0.0)
         return self._trial_increment
+
+    def updated_history(self, local: np.ndarray) -> tuple:
+        """The history variables after a state of local strains (averaged_quantity decides how).
+
+        "current_strain": kappa = max(kappa, avg(local)); "local_history": kappa_loc =
+        max(kappa_loc, local), kappa = max(kappa, avg(kappa_loc)) (the max only guards roundoff:
+        positive weights keep avg(kappa_loc) from decreasing).
+
+        Args:
+            local: the local strains, one row per local point (local_strains).
+
+        Returns:
+            (kappa, kappa_loc): new arrays shaped like local; kappa_loc None with "current_strain".
+        """
+        kappa = self.kappa.x.array.reshape(local.shape)
+        if self.kappa_local is None:
+            return np.maximum(kappa, self.average(local)), None
+        kappa_local = np.maximum(self.kappa_local.x.array.reshape(local.shape), local)
+        return np.maximum(kappa, self.average(kappa_local)), kappa_local
 
     def step_error(self, strain_expression) -> DamageIncrementError | None:
         """The trial update of a converged step, and the error that rejects the step, or None.
@@ -448,6 +528,8 @@ class Damage:
         if self._trial_D is None:
             return
         self.kappa.x.array[:] = self._trial_kappa
+        if self.kappa_local is not None:
+            self.kappa_local.x.array[:] = self._trial_kappa_local.ravel()
         self.D.x.array[:] = self._trial_D
         self.matrix_strain.x.array[:] = self._trial_matrix_strain
         self.last_increment = self._trial_increment
