@@ -516,6 +516,9 @@ def line_chart(curves, x_label: str, y_label: str, title: str, path: str | Path,
                markers: bool = False) -> None:
     """Curves as lines into a PNG (pyvista's 2D chart, off screen).
 
+    The axes span the data (chart_layout), and the legend sits in a corner of the plot where no
+    curve passes, or, if every corner is taken, above the curves in a band added to the y range.
+
     Args:
         curves: (label, x, y) per line (empty ones are skipped; the colours repeat after
             len(COLOURS) lines).
@@ -527,20 +530,94 @@ def line_chart(curves, x_label: str, y_label: str, title: str, path: str | Path,
     pv = _pyvista()
     chart = pv.Chart2D(x_label=x_label, y_label=y_label)
     chart.title = title
+    shown = []
     for (label, x, y), colour in zip(curves, itertools.cycle(COLOURS)):
         if len(x):
             x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
             chart.line(x, y, color=colour, width=2.5, label=label)
             if markers:
                 chart.scatter(x, y, color=colour, size=12, style="o")
+            shown.append((label, x, y))
     for axis in (chart.x_axis, chart.y_axis):
         axis.label_size, axis.tick_label_size = 18, 14
     chart.legend_visible = True
-    chart.GetLegend().GetLabelProperties().SetFontSize(16)
+    legend = chart.GetLegend()
+    legend.GetLabelProperties().SetFontSize(LEGEND_FONT)
+    if shown:
+        x_range, y_range, (vertical, horizontal) = chart_layout(shown, size)
+        chart.x_range, chart.y_range = list(x_range), list(y_range)
+        legend.SetVerticalAlignment(legend.TOP if vertical == "top" else legend.BOTTOM)
+        legend.SetHorizontalAlignment(legend.LEFT if horizontal == "left" else legend.RIGHT)
     plotter = pv.Plotter(off_screen=True, window_size=size)
     plotter.add_chart(chart)
     plotter.screenshot(str(path))
     plotter.close()
+
+
+LEGEND_FONT = 16  # pt, the legend's labels
+# The plot area and the legend in pixels, for chart_layout: the image less the axes' labels and
+# the title, and a legend row per curve plus its frame (VTK's layout at these font sizes, with
+# a margin)
+PLOT_MARGINS = (130, 120)  # (width, height) taken by the axes' labels and the title
+LEGEND_ROW, LEGEND_FRAME, LEGEND_CHAR, LEGEND_SAMPLE = 25, 16, 10, 50  # px
+
+
+def padded(values: np.ndarray, margin: float) -> tuple:
+    """((lo, hi), span): the values' range widened by margin x its span either side, from 0 if the
+    values are >= 0 and start within 5 % of the span from it (a span of 1 for a single value)."""
+    lo, hi = values.min(), values.max()
+    span = hi - lo if hi > lo else max(abs(hi), 1.0)
+    lo, hi = (lo - margin * span, hi + margin * span) if hi > lo else (lo - 0.5 * span, hi + 0.5 * span)
+    if values.min() >= 0 and values.min() <= 0.05 * span:
+        lo = 0.0
+    return (lo, hi), span
+
+
+def chart_layout(curves, size=(900, 650)) -> tuple:
+    """Axis ranges that fit the curves and a legend corner that hides none of them.
+
+    The x range is the data's with 1 % of its span either side, the y range with 4 % (padded:
+    from 0 where the data start at or just above 0). The legend's box (its
+    size estimated from the number and length of the labels) goes into the first corner of
+    top-right, top-left, bottom-right, bottom-left in which no curve passes (the lines between
+    their points included); if every corner is taken, the y range grows upward until the box
+    fits above the curves at the top right.
+
+    Args:
+        curves: (label, x, y) per non-empty curve.
+        size: the image's (width, height) in pixels.
+
+    Returns:
+        ((x_lo, x_hi), (y_lo, y_hi), (vertical, horizontal)): "top"/"bottom", "left"/"right".
+    """
+    x = np.concatenate([np.asarray(c[1], dtype=float) for c in curves])
+    y = np.concatenate([np.asarray(c[2], dtype=float) for c in curves])
+    finite = np.isfinite(x) & np.isfinite(y)
+    x, y = (x[finite], y[finite]) if finite.any() else (np.zeros(1), np.zeros(1))
+    (x_lo, x_hi), _ = padded(x, 0.01)
+    (y_lo, y_hi), span = padded(y, 0.04)
+    width = (max(len(c[0]) for c in curves) * LEGEND_CHAR + LEGEND_SAMPLE) / (size[0] - PLOT_MARGINS[0])
+    height = (len(curves) * LEGEND_ROW + LEGEND_FRAME) / (size[1] - PLOT_MARGINS[1])
+    # the curves densified (so that a line between two far points counts), in plot units
+    samples = []
+    for _, cx, cy in curves:
+        cx, cy = np.asarray(cx, dtype=float), np.asarray(cy, dtype=float)
+        keep = np.isfinite(cx) & np.isfinite(cy)
+        cx, cy = cx[keep], cy[keep]
+        if len(cx) > 1:
+            t = np.linspace(0, 1, 20)[:, None]
+            cx = (cx[:-1] + t * np.diff(cx)).ravel()
+            cy = (cy[:-1] + t * np.diff(cy)).ravel()
+        samples.append(np.c_[(cx - x_lo) / (x_hi - x_lo), (cy - y_lo) / (y_hi - y_lo)])
+    u, v = np.vstack(samples).T
+    for vertical, horizontal in (("top", "right"), ("top", "left"), ("bottom", "right"), ("bottom", "left")):
+        in_u = u >= 1 - width if horizontal == "right" else u <= width
+        in_v = v >= 1 - height if vertical == "top" else v <= height
+        if not np.any(in_u & in_v):
+            return (x_lo, x_hi), (y_lo, y_hi), (vertical, horizontal)
+    # every corner taken: the top band of the box's height above the curves
+    top = y_lo + (y.max() + 0.02 * span - y_lo) / (1 - min(height, 0.6))
+    return (x_lo, x_hi), (y_lo, top), ("top", "right")
 
 
 def section(fields: dict, deformed: bool = True):
