@@ -13,7 +13,8 @@ benchmarks/measured/validation/meshes_*.md).
 import subprocess
 from pathlib import Path
 
-from cartilage_fem.studies.indentation_report import find_rate_dirs, plot_damage_depth, plot_force_indentation, read_rate
+from cartilage_fem.studies.indentation_report import (find_rate_dirs, plot_damage_depth, plot_force_indentation,
+                                                     read_rate)
 
 DRAW = {"force_indentation.png": plot_force_indentation, "fig8_damage_depth.png": plot_damage_depth}
 

@@ -459,6 +459,7 @@ def write_csv(rows: list[dict], path: str | Path) -> None:
 # --- figures (pyvista, off screen) ----------------------------------------------------------
 
 COLOURS = ("blue", "orange", "green", "red", "purple", "brown", "black")
+ABOVE_COLOUR = "magenta"  # section values above the colour range (not in the jet map)
 VIEW = (0.0, 1.5, 0.0, 1.0)  # x and z range shown in the sections, mm (z from lower for a curved layer)
 POINT_FIELDS = ("displacement", "fluid_pressure")  # P1, per vertex; the others are per cell (DG0)
 FIGURE_FIELDS = ("collagen_damage", "matrix_damage", "displacement", "fibre_strain_1", "fibre_strain_3",
@@ -653,16 +654,18 @@ def section(fields: dict, deformed: bool = True):
 
 
 def _panel(plotter, fields, name, label, indenter=None, clim=(0.0, 1.0)):
-    """One x-z section of a field, zoomed to VIEW, coloured over clim (values beyond it show the
-    end colours); indenter: (radius, centre z) drawn as an arc. Returns the mesh actor (for a
-    scalar bar), None when there is nothing to draw."""
+    """One x-z section of a field, zoomed to VIEW, coloured over clim (values above it in
+    ABOVE_COLOUR, not the top colour, so that a cap hides nothing); indenter: (radius, centre z)
+    drawn as an arc. Returns the mesh actor (for a scalar bar), None when there is nothing to
+    draw."""
     pv = _pyvista()
-    plotter.add_text(label, position="upper_left", font_size=10, color="black")
+    plotter.add_text(label, position="upper_right", font_size=10, color="black")  # the arc is at the left
     actor = None
     if fields is None or name not in fields:
         plotter.add_text("not reached", position=(0.35, 0.45), viewport=True, font_size=12, color="gray")
     else:
-        actor = plotter.add_mesh(section(fields), scalars=name, clim=clim, cmap="jet", show_scalar_bar=False)
+        actor = plotter.add_mesh(section(fields), scalars=name, clim=clim, cmap="jet", show_scalar_bar=False,
+                                 above_color=ABOVE_COLOUR)
         if indenter is not None:
             radius, centre = indenter
             angle = np.linspace(-np.pi / 2, -np.pi / 6, 40)
@@ -706,10 +709,12 @@ def _section_figure(panels, path, panel_size, scales=None) -> None:
         plotter.subplot(n_rows, j)
         if actor is not None:
             title, _, fmt = scales[j]
-            plotter.add_scalar_bar(title, mapper=actor.mapper, vertical=False, position_x=0.3 if shared else 0.1,
-                                   position_y=0.25, width=0.4 if shared else 0.8, height=0.6, color="black",
-                                   title_font_size=16, label_font_size=14, n_labels=4 if not shared else 6,
-                                   fmt=fmt)
+            bar = plotter.add_scalar_bar(title, mapper=actor.mapper, vertical=False,
+                                         position_x=0.3 if shared else 0.1, position_y=0.1,
+                                         width=0.4 if shared else 0.8, height=0.8, color="black",
+                                         title_font_size=16, label_font_size=14, n_labels=4 if not shared else 6,
+                                         fmt=fmt, above_label="above")
+            bar.SetTextPositionToPrecedeScalarBar()  # the values below the bar, the title above: apart
     plotter.screenshot(str(path))
     plotter.close()
 
