@@ -422,7 +422,7 @@ def half_space_share(depth, cutoff: float):
         cutoff: ρ, the truncation radius in units of l.
 
     Returns:
-        1 - cap(t) / P(χ₃ < ρ): 1/2 at the face, 1 from t = ρ on.
+        The share 1 - cap(t) / P(χ₃ < ρ), an array (1/2 at the face, 1 from t = ρ on).
     """
     rho = float(cutoff)
     t = np.minimum(np.asarray(depth, dtype=float), rho)
@@ -551,8 +551,8 @@ def distance_to_free_surface(msh, symmetry_facets, points, radius) -> np.ndarray
 
 
 def point_triangle_distance(P, A, B, C) -> np.ndarray:
-    """|P - the nearest point of triangle ABC|, row by row: to the plane where the foot lies
-    inside, else to the nearest edge."""
+    """The distance from P to the nearest point of triangle ABC, row by row: to the plane where
+    the foot lies inside, else to the nearest edge."""
     def segment(P, a, b):
         ab = b - a
         t = np.clip(np.einsum("ij,ij->i", P - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1)
