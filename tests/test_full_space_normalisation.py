@@ -122,3 +122,28 @@ def test_full_space_is_independent_of_the_number_of_ranks(cells, side):
     assert distance.max(initial=0.0) < 1e-12
     assert np.abs(f_n - f_1[match]).max(initial=0.0) < 1e-12
     assert np.abs(f_1 - 1).max() > 0.3  # the shares are not trivial
+
+
+def test_the_indentation_study_mirrors_its_symmetry_planes():
+    # A column of the study's (0.3 mm box, 0.15 mm = 6 l wide cells: the analytic share) with
+    # the quarter plug's boundary names: next to x = 0 and y = 0 nothing is lost, so the share
+    # is the plate's, s(z/l) + s((H - z)/l) - 1 of the bone and the top (the probe,
+    # truncated kernel), to roundoff.
+    from cartilage_fem.geometry import create_box
+    from cartilage_fem.geometry.domain import Domain
+    from cartilage_fem.materials.damage import DamageParameters
+    from cartilage_fem.studies.indentation import IndentationStudy, build
+
+    box = create_box(MPI.COMM_SELF, (0.3, 0.3, 0.3), (2, 2, 12), "hexahedron")
+    names = {"bottom": "bottom", "top": "top", "lateral": "x1", "symmetry_x": "x0", "symmetry_y": "y0"}
+    domain = Domain(box.mesh, box.facet_tags, {k: box.boundaries[v] for k, v in names.items()})
+    study = IndentationStudy(thickness=0.3, indentation_depth=0.1, indenter_radius=0.05, plug_radius=0.3,
+                             displacement_degree=1, quadrature_degree=2, cell_type="hexahedron",
+                             damage=DamageParameters(normalisation="full_space"))
+    damage = build(study, MPI.COMM_SELF, domain).problem.solid.damage
+    x, share = damage.points, damage.averaging.share
+    column = (x[:, 0] < 0.15) & (x[:, 1] < 0.15)  # farther than R from x = 0.3 and y = 0.3
+    assert np.any(np.all(x[column, :2] < 1.5 * LENGTH, axis=1))  # points whose kernel both planes cut
+    plate = half_space_share(x[:, 2] / LENGTH, 3.0) + half_space_share((0.3 - x[:, 2]) / LENGTH, 3.0) - 1
+    assert np.abs(share - plate)[column].max() < 1e-13
+    assert plate[column].min() < 0.6
