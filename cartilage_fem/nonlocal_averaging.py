@@ -68,9 +68,10 @@ from cartilage_fem.profiling import stage
 PAIRS_PER_CHUNK = 500_000
 NORMALISATIONS = ("per_point", "full_space")
 # "full_space": a cell resolves l if its longest edge is at most this many l; its points then
-# take the kernel's share inside the body from the discrete sum (module docstring). At 2 l the
-# discrete normaliser of an interior point is within 0.4 % of the ball integral (h = 2 l
-# tetrahedra, tests/test_nonlocal_averaging.py).
+# take the kernel's share inside the body from the discrete sum (module docstring). A
+# conservative bound: hexahedra of edge l give the share within 1e-3 of the closed form
+# (tests/test_full_space_normalisation.py), and cubes of side 2 l split into tetrahedra (longest
+# edge 3.5 l) the interior normaliser within 0.4 % (tests/test_nonlocal_averaging.py).
 RESOLVED_EDGE = 2.0
 
 
