@@ -459,6 +459,7 @@ def write_csv(rows: list[dict], path: str | Path) -> None:
 # --- figures (pyvista, off screen) ----------------------------------------------------------
 
 COLOURS = ("blue", "orange", "green", "red", "purple", "brown", "black")
+ABOVE_COLOUR = "magenta"  # section values above the colour range (not in the jet map)
 VIEW = (0.0, 1.5, 0.0, 1.0)  # x and z range shown in the sections, mm (z from lower for a curved layer)
 POINT_FIELDS = ("displacement", "fluid_pressure")  # P1, per vertex; the others are per cell (DG0)
 FIGURE_FIELDS = ("collagen_damage", "matrix_damage", "displacement", "fibre_strain_1", "fibre_strain_3",
@@ -516,6 +517,9 @@ def line_chart(curves, x_label: str, y_label: str, title: str, path: str | Path,
                markers: bool = False) -> None:
     """Curves as lines into a PNG (pyvista's 2D chart, off screen).
 
+    The axes span the data (chart_layout), and the legend sits in a corner of the plot where no
+    curve passes, or, if every corner is taken, above the curves in a band added to the y range.
+
     Args:
         curves: (label, x, y) per line (empty ones are skipped; the colours repeat after
             len(COLOURS) lines).
@@ -527,20 +531,94 @@ def line_chart(curves, x_label: str, y_label: str, title: str, path: str | Path,
     pv = _pyvista()
     chart = pv.Chart2D(x_label=x_label, y_label=y_label)
     chart.title = title
+    shown = []
     for (label, x, y), colour in zip(curves, itertools.cycle(COLOURS)):
         if len(x):
             x, y = np.asarray(x, dtype=float), np.asarray(y, dtype=float)
             chart.line(x, y, color=colour, width=2.5, label=label)
             if markers:
                 chart.scatter(x, y, color=colour, size=12, style="o")
+            shown.append((label, x, y))
     for axis in (chart.x_axis, chart.y_axis):
         axis.label_size, axis.tick_label_size = 18, 14
     chart.legend_visible = True
-    chart.GetLegend().GetLabelProperties().SetFontSize(16)
+    legend = chart.GetLegend()
+    legend.GetLabelProperties().SetFontSize(LEGEND_FONT)
+    if shown:
+        x_range, y_range, (vertical, horizontal) = chart_layout(shown, size)
+        chart.x_range, chart.y_range = list(x_range), list(y_range)
+        legend.SetVerticalAlignment(legend.TOP if vertical == "top" else legend.BOTTOM)
+        legend.SetHorizontalAlignment(legend.LEFT if horizontal == "left" else legend.RIGHT)
     plotter = pv.Plotter(off_screen=True, window_size=size)
     plotter.add_chart(chart)
     plotter.screenshot(str(path))
     plotter.close()
+
+
+LEGEND_FONT = 16  # pt, the legend's labels
+# The plot area and the legend in pixels, for chart_layout: the image less the axes' labels and
+# the title, and a legend row per curve plus its frame (VTK's layout at these font sizes, with
+# a margin)
+PLOT_MARGINS = (130, 120)  # (width, height) taken by the axes' labels and the title
+LEGEND_ROW, LEGEND_FRAME, LEGEND_CHAR, LEGEND_SAMPLE = 25, 16, 10, 50  # px
+
+
+def padded(values: np.ndarray, margin: float) -> tuple:
+    """((lo, hi), span): the values' range widened by margin x its span either side, from 0 if the
+    values are >= 0 and start within 5 % of the span from it (a span of 1 for a single value)."""
+    lo, hi = values.min(), values.max()
+    span = hi - lo if hi > lo else max(abs(hi), 1.0)
+    lo, hi = (lo - margin * span, hi + margin * span) if hi > lo else (lo - 0.5 * span, hi + 0.5 * span)
+    if values.min() >= 0 and values.min() <= 0.05 * span:
+        lo = 0.0
+    return (lo, hi), span
+
+
+def chart_layout(curves, size=(900, 650)) -> tuple:
+    """Axis ranges that fit the curves and a legend corner that hides none of them.
+
+    The x range is the data's with 1 % of its span either side, the y range with 4 % (padded:
+    from 0 where the data start at or just above 0). The legend's box (its
+    size estimated from the number and length of the labels) goes into the first corner of
+    top-right, top-left, bottom-right, bottom-left in which no curve passes (the lines between
+    their points included); if every corner is taken, the y range grows upward until the box
+    fits above the curves at the top right.
+
+    Args:
+        curves: (label, x, y) per non-empty curve.
+        size: the image's (width, height) in pixels.
+
+    Returns:
+        ((x_lo, x_hi), (y_lo, y_hi), (vertical, horizontal)): "top"/"bottom", "left"/"right".
+    """
+    x = np.concatenate([np.asarray(c[1], dtype=float) for c in curves])
+    y = np.concatenate([np.asarray(c[2], dtype=float) for c in curves])
+    finite = np.isfinite(x) & np.isfinite(y)
+    x, y = (x[finite], y[finite]) if finite.any() else (np.zeros(1), np.zeros(1))
+    (x_lo, x_hi), _ = padded(x, 0.01)
+    (y_lo, y_hi), span = padded(y, 0.04)
+    width = (max(len(c[0]) for c in curves) * LEGEND_CHAR + LEGEND_SAMPLE) / (size[0] - PLOT_MARGINS[0])
+    height = (len(curves) * LEGEND_ROW + LEGEND_FRAME) / (size[1] - PLOT_MARGINS[1])
+    # the curves densified (so that a line between two far points counts), in plot units
+    samples = []
+    for _, cx, cy in curves:
+        cx, cy = np.asarray(cx, dtype=float), np.asarray(cy, dtype=float)
+        keep = np.isfinite(cx) & np.isfinite(cy)
+        cx, cy = cx[keep], cy[keep]
+        if len(cx) > 1:
+            t = np.linspace(0, 1, 20)[:, None]
+            cx = (cx[:-1] + t * np.diff(cx)).ravel()
+            cy = (cy[:-1] + t * np.diff(cy)).ravel()
+        samples.append(np.c_[(cx - x_lo) / (x_hi - x_lo), (cy - y_lo) / (y_hi - y_lo)])
+    u, v = np.vstack(samples).T
+    for vertical, horizontal in (("top", "right"), ("top", "left"), ("bottom", "right"), ("bottom", "left")):
+        in_u = u >= 1 - width if horizontal == "right" else u <= width
+        in_v = v >= 1 - height if vertical == "top" else v <= height
+        if not np.any(in_u & in_v):
+            return (x_lo, x_hi), (y_lo, y_hi), (vertical, horizontal)
+    # every corner taken: the top band of the box's height above the curves
+    top = y_lo + (y.max() + 0.02 * span - y_lo) / (1 - min(height, 0.6))
+    return (x_lo, x_hi), (y_lo, top), ("top", "right")
 
 
 def section(fields: dict, deformed: bool = True):
@@ -576,16 +654,18 @@ def section(fields: dict, deformed: bool = True):
 
 
 def _panel(plotter, fields, name, label, indenter=None, clim=(0.0, 1.0)):
-    """One x-z section of a field, zoomed to VIEW, coloured over clim (values beyond it show the
-    end colours); indenter: (radius, centre z) drawn as an arc. Returns the mesh actor (for a
-    scalar bar), None when there is nothing to draw."""
+    """One x-z section of a field, zoomed to VIEW, coloured over clim (values above it in
+    ABOVE_COLOUR, not the top colour, so that a cap hides nothing); indenter: (radius, centre z)
+    drawn as an arc. Returns the mesh actor (for a scalar bar), None when there is nothing to
+    draw."""
     pv = _pyvista()
-    plotter.add_text(label, position="upper_left", font_size=10, color="black")
+    plotter.add_text(label, position="upper_right", font_size=10, color="black")  # the arc is at the left
     actor = None
     if fields is None or name not in fields:
         plotter.add_text("not reached", position=(0.35, 0.45), viewport=True, font_size=12, color="gray")
     else:
-        actor = plotter.add_mesh(section(fields), scalars=name, clim=clim, cmap="jet", show_scalar_bar=False)
+        actor = plotter.add_mesh(section(fields), scalars=name, clim=clim, cmap="jet", show_scalar_bar=False,
+                                 above_color=ABOVE_COLOUR)
         if indenter is not None:
             radius, centre = indenter
             angle = np.linspace(-np.pi / 2, -np.pi / 6, 40)
@@ -629,10 +709,12 @@ def _section_figure(panels, path, panel_size, scales=None) -> None:
         plotter.subplot(n_rows, j)
         if actor is not None:
             title, _, fmt = scales[j]
-            plotter.add_scalar_bar(title, mapper=actor.mapper, vertical=False, position_x=0.3 if shared else 0.1,
-                                   position_y=0.25, width=0.4 if shared else 0.8, height=0.6, color="black",
-                                   title_font_size=16, label_font_size=14, n_labels=4 if not shared else 6,
-                                   fmt=fmt)
+            bar = plotter.add_scalar_bar(title, mapper=actor.mapper, vertical=False,
+                                         position_x=0.3 if shared else 0.1, position_y=0.1,
+                                         width=0.4 if shared else 0.8, height=0.8, color="black",
+                                         title_font_size=16, label_font_size=14, n_labels=4 if not shared else 6,
+                                         fmt=fmt, above_label="above")
+            bar.SetTextPositionToPrecedeScalarBar()  # the values below the bar, the title above: apart
     plotter.screenshot(str(path))
     plotter.close()
 
