@@ -212,7 +212,7 @@ def resolved(config: StudyConfig) -> dict:
                 "material": dataclasses.asdict(first.parameters),
                 "output": {"directory": str(config.directory), "log_level": config.log_level},
                 "parallel": {"groups": config.groups}}
-    study = {k: ("none" if v is None else v) for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
+    study = {k: ("none" if v is None else _lists(v)) for k, v in dataclasses.asdict(first).items() if k in STUDY_KEYS}
     study.update(rates=[s.rate for s in config.studies], mesh=None if config.mesh is None else str(config.mesh))
     return {"study": study, "material": dataclasses.asdict(first.parameters),
             "arcade": dataclasses.asdict(first.arcade),
@@ -221,6 +221,11 @@ def resolved(config: StudyConfig) -> dict:
                        "swollen_cache": "none" if config.swollen_cache is None else str(config.swollen_cache),
                        "resume": config.resume, "log_level": config.log_level, "vtx": config.vtx},
             "parallel": {"groups": config.groups}}
+
+
+def _lists(value):
+    """value with its tuples as lists, as JSON and TOML write them (e.g. a force history)."""
+    return [_lists(v) for v in value] if isinstance(value, tuple | list) else value
 
 
 def _output(data: dict, defaults: dict) -> dict:
