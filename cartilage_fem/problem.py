@@ -164,6 +164,7 @@ class BiphasicProblem:
         # the step that led from w_nm1 to w_n (s), None while there is no rate to extrapolate
         self._last_dt = None
         self._prediction_step = fem.Function(self.W)  # scratch of predict
+        self._subspace_dofs = None  # (name, owned dofs in W) of u and p, made when first needed
 
         self.t = fem.Constant(msh, default_scalar_type(0.0))
         self.dt = fem.Constant(msh, default_scalar_type(1.0))
@@ -441,13 +442,11 @@ class BiphasicProblem:
 
     def _owned_fields(self):
         """(name, owned values) of the displacement, the pressure and each internal variable."""
-        if not hasattr(self, "_subspace_dofs"):
-            self._subspace_dofs = []
-            for i, name in enumerate(("displacement", "pressure")):
-                _, dofs = self.W.sub(i).collapse()
-                dofs = np.asarray(dofs)
-                self._subspace_dofs.append((name, dofs[dofs < self.W.dofmap.index_map.size_local
-                                                       * self.W.dofmap.index_map_bs]))
+        if self._subspace_dofs is None:  # collective, as every caller is
+            owned = self.W.dofmap.index_map.size_local * self.W.dofmap.index_map_bs
+            self._subspace_dofs = [(name, dofs[dofs < owned]) for name, dofs in
+                                   (("displacement", np.asarray(self.W.sub(0).collapse()[1])),
+                                    ("pressure", np.asarray(self.W.sub(1).collapse()[1])))]
         yield from ((name, self.w.x.array[dofs]) for name, dofs in self._subspace_dofs)
         for f in self.solid.internal_state():
             x = f.x
