@@ -45,6 +45,7 @@ def test_the_force_history_of_a_displacement_run_gives_back_its_depths(comm, tmp
     assert summary["complete"]
 
 
+@pytest.mark.slow  # ~1-2 min; the test above is the exact check of the depth iteration
 def test_a_held_force_creeps_at_a_falling_rate(comm, tmp_path):
     # Reference: consolidation under a constant load, where the indent deepens monotonically and
     # ever more slowly as the pressure drains. 0.1 N is reached at ~0.04 mm in 1 s (no damage).

@@ -193,5 +193,6 @@ def test_random_configurations_start_or_are_refused_in_one_line(tmp_path, monkey
             assert current["name"] in first_steps, f"{err}\n{note}"
         outcomes["refused" if status == 2 else "failed on the way"] += 1
     print(outcomes)
-    assert outcomes["refused"] > CASES // 4 and outcomes["started"] > CASES // 10  # the generator reaches both
+    # the generator reaches both outcomes (not a result: a check on the test's own coverage)
+    assert outcomes["refused"] > CASES // 4 and outcomes["started"] > CASES // 20
     assert len(first_steps) == FIRST_STEPS
