@@ -26,12 +26,9 @@ import numpy as np
 
 from cartilage_fem.errors import InputError
 from cartilage_fem.problem import _joined
-from cartilage_fem.solver import NewtonResult
+from cartilage_fem.solver import DIVERGED_INDENTER_DEPTH, NewtonResult
 
 logger = logging.getLogger(__name__)
-
-# the diverged reason reported when the depth iteration (not Newton) did not converge
-DEPTH_ITERATION_FAILED = -100
 
 
 @dataclass
@@ -79,7 +76,11 @@ class ForceControl:
         force: the force (N) of the current state, e.g. 4 x the quarter model's.
         slope: a first estimate of dF/dd (N/mm) for the first trial of the first step.
         rtol, atol: the force tolerance (relative, and N).
-        max_trials: trial depths per step before the step counts as failed (and is cut back).
+        max_trials: trial depths per step before the step counts as failed (and is cut back,
+            reason solver.DIVERGED_INDENTER_DEPTH).
+
+    The contact's position at the start of a step (friction's anchor) is taken at the trial
+    depth too, as for an indenter standing still: force control is for frictionless contact.
     """
 
     # trial depths a step takes when the force changes smoothly (3-4 with the secant slope of
@@ -135,7 +136,7 @@ class ForceControl:
             previous = (depth, force)
             depth = depth + (target - force) / self.slope
         logger.info("  the indenter's depth did not meet the force %.6g N within %d trials", target, self.max_trials)
-        return NewtonResult(False, total.iterations, DEPTH_ITERATION_FAILED, total.residuals, total.limited,
+        return NewtonResult(False, total.iterations, DIVERGED_INDENTER_DEPTH, total.residuals, total.limited,
                             total.jacobians)
 
     def restore(self) -> None:

@@ -71,8 +71,12 @@ JACOBIAN_EXTRA_COMPILE_ARGS = ["-fassociative-math", "-fno-signed-zeros", "-fno-
 # materials (Table 1, ~1 MPa) near the former 1e-11 N (benchmarks/measured/newton_floor).
 ABSOLUTE_FLOOR = 2.0e-14
 
+# The reason a ForceControl step reports when its depth iteration, not Newton, did not converge
+DIVERGED_INDENTER_DEPTH = -100
+
 _SNES_REASONS = {value: name for name, value in vars(PETSc.SNES.ConvergedReason).items()
                  if isinstance(value, int) and not name.startswith("_")}
+_SNES_REASONS[DIVERGED_INDENTER_DEPTH] = "DIVERGED_INDENTER_DEPTH"
 
 
 def snes_reason_name(reason: int) -> str:
