@@ -10,6 +10,7 @@ forces, the floors, the Newton iterations and the largest differences of the his
 """
 
 import argparse
+import sys
 from pathlib import Path
 
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
@@ -22,14 +23,10 @@ from cartilage_fem.cli import main as cli
 from cartilage_fem.geometry import write_quarter_plug
 from cartilage_fem.studies.indentation_report import history_columns
 
-CONFIG = """\
-[study]
-rates = [120.0]
-indentation_depth = 0.04
-min_steps = 8
-mesh = "plug.msh"
-[damage]
-strain_reference = "reference"
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from setups import SMALL_PLUG, SMALL_STUDY_TOML  # noqa: E402  (the tests' small study)
+
+CONFIG = SMALL_STUDY_TOML + """\
 [output]
 directory = "{directory}"
 log_level = "WARNING"
@@ -42,7 +39,7 @@ def main():
     args = parser.parse_args()
     comm = MPI.COMM_WORLD
     args.out.mkdir(parents=True, exist_ok=True)
-    write_quarter_plug(args.out / "plug.msh", None, comm=comm, fine_size=0.4, coarse_size=1.0)
+    write_quarter_plug(args.out / "plug.msh", None, comm=comm, **SMALL_PLUG)
     forces, iterations = [], {}
     measure = solver.NewtonSolver._set_absolute_floor
 

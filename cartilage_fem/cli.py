@@ -22,7 +22,7 @@ from pathlib import Path
 
 from mpi4py import MPI
 
-from cartilage_fem.collective import collective_errors
+from cartilage_fem.collective import collective_errors, exit_status
 from cartilage_fem.errors import ConvergenceError, InputError, OutputError
 from cartilage_fem.geometry import read_gmsh, write_dome, write_layered_plug, write_quarter_plug
 from cartilage_fem.io import write_json
@@ -70,12 +70,10 @@ def run_studies(config, domain, comm, resume: bool) -> None:
         if kind is not None:  # one run, into the configuration's output directory
             SINGLE_STUDIES[kind][1](study, config.directory, comm)
             continue
-        out = config.directory / (f"rate_{study.rate:g}" if isinstance(study, UnconfinedCompressionStudy)
-                                  else study.run_name)
         if isinstance(study, UnconfinedCompressionStudy):
-            run_unconfined_compression(study, out, comm)
+            run_unconfined_compression(study, config.directory / f"rate_{study.rate:g}", comm)
         else:
-            run_study(study, out, comm, domain=domain, resume=config.resume or resume,
+            run_study(study, config.directory / study.run_name, comm, domain=domain, resume=config.resume or resume,
                       swollen_cache=config.swollen_cache, vtx=config.vtx)
 
 
@@ -167,7 +165,7 @@ def main(argv=None) -> int:
     except (InputError, ConvergenceError, OutputError) as error:
         if comm.rank == 0:
             print(f"cartilage-fem: error: {error}", file=sys.stderr)
-        return 2 if isinstance(error, InputError) else 1
+        return exit_status(error)
 
 
 if __name__ == "__main__":

@@ -35,7 +35,7 @@ from pathlib import Path
 import cartilage_fem  # noqa: F401  (before dolfinx: loads the wheel's libraries)
 from mpi4py import MPI
 
-from cartilage_fem.collective import collective_errors
+from cartilage_fem.collective import collective_errors, exit_status
 from cartilage_fem.errors import ConvergenceError, InputError, OutputError
 from cartilage_fem.io import write_json
 from cartilage_fem.log import configure_logging
@@ -128,7 +128,7 @@ def main(argv=None):
     except (InputError, ConvergenceError, OutputError) as error:  # one line, what was written is kept
         if comm.rank == 0:
             print(f"{parser.prog}: error: {error}", file=sys.stderr)
-        sys.exit(2 if isinstance(error, InputError) else 1)
+        sys.exit(exit_status(error))
     write_json(args.out / "summary.json", summaries, comm)
     if comm.rank == 0:
         print(json.dumps(summaries, indent=2, default=float))

@@ -151,16 +151,21 @@ def test_the_study_series_reads_back_in_pyvista_and_the_readme_plots_it(comm, tm
         comm.barrier()
 
 
-def test_a_resumed_series_drops_the_steps_after_its_restart(comm, tmp_path):
-    # a run writes t = 1, 2, 3, stops, and resumes from t = 2 (its checkpoint): the file must
-    # hold 1, 2 and the resumed run's 3, whose values are what that run wrote
+def relaxing_column(comm, cells_z, cells_xy):
+    """A small confined column in stress relaxation: states for the series to write."""
     from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix
     from cartilage_fem.problem import BiphasicProblem
     from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
 
+    return BiphasicProblem(confined_column(comm, width=0.5, cells_z=cells_z, cells_xy=cells_xy),
+                           NeoHookeanMatrix(0.3, 0.2), ConstantPermeability(1e-3), stress_relaxation(-0.05))
+
+
+def test_a_resumed_series_drops_the_steps_after_its_restart(comm, tmp_path):
+    # a run writes t = 1, 2, 3, stops, and resumes from t = 2 (its checkpoint): the file must
+    # hold 1, 2 and the resumed run's 3, whose values are what that run wrote
     tmp_path = Path(comm.bcast(str(tmp_path)))
-    problem = BiphasicProblem(confined_column(comm, width=0.5, cells_z=4, cells_xy=2), NeoHookeanMatrix(0.3, 0.2),
-                              ConstantPermeability(1e-3), stress_relaxation(-0.05))
+    problem = relaxing_column(comm, cells_z=4, cells_xy=2)
     xdmf = cf_io.XDMFSeries(tmp_path / "solution.xdmf", problem)
     first = cf_io.VTKHDFSeries(tmp_path / "solution.vtkhdf", xdmf)
     recorded = Recorded()
@@ -198,13 +203,8 @@ def test_a_resumed_series_drops_the_steps_after_its_restart(comm, tmp_path):
 def test_a_resumed_series_whose_file_is_broken_starts_again(comm, tmp_path):
     # a run killed while h5py wrote its file leaves one HDF5 cannot open: the resumed run must
     # go on with a new series (its own steps), not fail
-    from cartilage_fem.materials import ConstantPermeability, NeoHookeanMatrix
-    from cartilage_fem.problem import BiphasicProblem
-    from cartilage_fem.studies.confined_compression import confined_column, stress_relaxation
-
     tmp_path = Path(comm.bcast(str(tmp_path)))
-    problem = BiphasicProblem(confined_column(comm, width=0.5, cells_z=2, cells_xy=1), NeoHookeanMatrix(0.3, 0.2),
-                              ConstantPermeability(1e-3), stress_relaxation(-0.05))
+    problem = relaxing_column(comm, cells_z=2, cells_xy=1)
     if comm.rank == 0:
         (tmp_path / "solution.vtkhdf").write_bytes(b"\x89HDF\r\n\x1a\n" + b"\0" * 100)  # a torn file
     comm.barrier()
